@@ -10,3 +10,5 @@ foreach(source ${test_sources})
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror=return-type)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+set_source_files_properties(test_plan_file.cpp PROPERTIES
+  COMPILE_DEFINITIONS SERPENTINE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

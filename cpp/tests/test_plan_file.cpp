@@ -15,8 +15,8 @@ using namespace serpentine;
 
 namespace {
 
-const std::string fixture_path =
-    (std::filesystem::path(__FILE__).parent_path() / "data" / "plan_v1.txt").string();
+// The data folder comes from CMake: __FILE__ may be relative (a compiler cache rewrites paths).
+const std::string fixture_path = (std::filesystem::path(SERPENTINE_TEST_DATA) / "plan_v1.txt").string();
 
 std::string fixture() {
   std::ifstream in(fixture_path, std::ios::binary);
