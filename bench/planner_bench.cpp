@@ -225,7 +225,7 @@ FollowResult measure_follow(const Options& o, const FollowCase& c) {
   const Points targets = read_points(c.file);
   FollowResult out{c.name, static_cast<int>(targets.rows())};
   const Manipulator m = Manipulator::uniform(o.follow_sections, o.follow_length);
-  // Steps the follow can take at most: every leg in whole steps (DESIGN.md §3, mode 3).
+  // Steps the follow can take at most: every leg in whole steps (docs/design.md §5.3, mode 3).
   double bound = static_cast<double>(targets.rows()) + 1.0;
   serpentine::Vec3 from = Planner(m, capacity_for(0)).tip();
   for (Eigen::Index i = 0; i < targets.rows(); ++i) {

@@ -1,4 +1,4 @@
-// The AS5048A daisy-chain codec (DESIGN.md §6): byte-exact words, chain order, the decoder's
+// The AS5048A daisy-chain codec (docs/design.md §12): byte-exact words, chain order, the decoder's
 // rejections, and the whole path through the simulated chain.
 
 #include <gtest/gtest.h>

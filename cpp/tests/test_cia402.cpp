@@ -151,7 +151,7 @@ TEST(StateMachine, CommandsThatDoNotApplyLeaveTheState) {
 }
 
 TEST(StateMachine, BringUpSequence) {
-  // DESIGN.md §5: 0x06 -> 0x07 -> 0x0F, checking the state after each.
+  // docs/design.md §9.3: 0x06 -> 0x07 -> 0x0F, checking the state after each.
   DriveState state = DriveState::switch_on_disabled;
   std::uint16_t previous = 0;
   const std::uint16_t expected[] = {0x06, 0x07, 0x0F};

@@ -1,6 +1,6 @@
 // The plan executor against the drive simulator, in simulated time (1 ms cycles): a whole plan
 // runs to the end with every axis at every target when its step is reported; the bring-up
-// sends the DESIGN.md §5 sequence; every fault class is detected and leads to its reaction with
+// sends the docs/design.md §9 sequence; every fault class is detected and leads to its reaction with
 // all drives standing still; and the loop allocates nothing (every operator new is counted).
 
 #include <gtest/gtest.h>

@@ -137,7 +137,7 @@ DriveConfig drive_config(std::uint8_t node) {
   return config;
 }
 
-// DESIGN.md §5 bring-up: parameters by SDO in pre-operational, NMT start, then 0x06 -> 0x07 ->
+// docs/design.md §9.3 bring-up: parameters by SDO in pre-operational, NMT start, then 0x06 -> 0x07 ->
 // 0x0F with the state checked after each.
 void bring_up(Bench& bench, std::uint8_t node) {
   ASSERT_EQ(bench.write(node, 0x6060, 0, 1, 1), SdoStatus::done);

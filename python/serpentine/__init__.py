@@ -1,7 +1,7 @@
 """serpentine: follow-the-leader planning, the cable model, CANopen control and analysis for
 rigid-backbone, cable-driven serpentine (snake-arm) manipulators.
 
-Conventions (DESIGN.md §2): base frame with Y along the rail and Z up; lengths in mm; angles in
+Conventions (docs/design.md §3): base frame with Y along the rail and Z up; lengths in mm; angles in
 radians, stored per joint as (yaw alpha, pitch theta).
 """
 

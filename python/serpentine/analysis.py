@@ -1,4 +1,4 @@
-"""Analysis of follow-the-leader runs (DESIGN.md §3): chord deviation, envelopes, the closed
+"""Analysis of follow-the-leader runs (docs/design.md §6): chord deviation, envelopes, the closed
 forms and their table.
 
 Closed forms, for a section of length L and a joint bend limit theta:

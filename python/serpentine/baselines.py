@@ -1,5 +1,5 @@
 """Baselines for the follow-the-leader planner, on the same robot and the same tip points
-(DESIGN.md §3, "Baselines for comparison").
+(docs/design.md §6.3, "Baselines").
 
 Every baseline starts from the straight arm on the rail with the base at 0 and moves the arm
 step by step so that its tip reaches each given tip point in turn:

@@ -1,4 +1,4 @@
-"""The joint encoders: AS5048A 14-bit magnetic encoders in one SPI daisy chain (DESIGN.md §6).
+"""The joint encoders: AS5048A 14-bit magnetic encoders in one SPI daisy chain (docs/design.md §12).
 
 Layers, each usable alone:
 

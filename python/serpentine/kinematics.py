@@ -1,4 +1,4 @@
-"""Kinematics (DESIGN.md §2): forward kinematics, the analytic inverse, the tip Jacobian, bends
+"""Kinematics (docs/design.md §3): forward kinematics, the analytic inverse, the tip Jacobian, bends
 and limits. Every function is batched over leading dimensions of its array argument."""
 
 from __future__ import annotations

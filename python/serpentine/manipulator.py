@@ -1,4 +1,4 @@
-"""The manipulator description (DESIGN.md §1): geometry, limits, cables, rail, drives, encoders.
+"""The manipulator description (docs/design.md §2): geometry, limits, cables, rail, drives, encoders.
 
 A :class:`Manipulator` is immutable and validated when made. Lengths are in mm and angles in
 radians; the TOML file, meant for people, uses degrees and says so in its key names.
@@ -68,7 +68,7 @@ ENCODER_COUNTS = 16384  # AS5048A: 14 bits per revolution
 class Manipulator:
     """An immutable, validated description of a serpentine manipulator.
 
-    Every argument is keyword-only and defaults to the paper's prototype (DESIGN.md §1).
+    Every argument is keyword-only and defaults to the paper's prototype (docs/design.md §2).
     Per-section and per-axis values accept a scalar (the same for all) or a sequence.
 
     Parameters

@@ -1,4 +1,4 @@
-"""The geometric follow-the-leader planner (DESIGN.md §3), over the C++ core.
+"""The geometric follow-the-leader planner (docs/design.md §5), over the C++ core.
 
 The tip is steered; every joint slides along the path the tip has travelled. Each step returns an
 :class:`Arrangement`; a step that would break a limit raises :class:`PlanningError` and leaves

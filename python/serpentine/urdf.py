@@ -1,7 +1,7 @@
 """URDF export of a manipulator (issue 5), for RViz, MoveIt, simulators and anything else that
 reads a robot description.
 
-The kinematic tree, root first (DESIGN.md §2 conventions, in URDF units: **metres** and radians)::
+The kinematic tree, root first (docs/design.md §3 conventions, in URDF units: **metres** and radians)::
 
     rail --feed (prismatic, +Y, [0, rail_stroke])--> carriage
          --base_lift (fixed, +Z base_height)--> base                 frame 0, at a_0

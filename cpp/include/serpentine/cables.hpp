@@ -1,5 +1,5 @@
 #pragma once
-// The coupled cable model of DESIGN.md §2. A cable at angle phi passes each joint between two
+// The coupled cable model of docs/design.md §4. A cable at angle phi passes each joint between two
 // disc faces, at (r cos phi, -h, r sin phi) on the proximal side and (r cos phi, +h, r sin phi)
 // on the distal side, so across one joint its length is |R(alpha, theta) p_d - p_p|.
 // Cable i of section k crosses the gaps of joints 1..k: its length change is the sum over them.

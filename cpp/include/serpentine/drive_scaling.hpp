@@ -1,6 +1,6 @@
 #pragma once
 // Drive scaling: cable length change / base displacement <-> motor counts, through the ball
-// screw leads, the counts per revolution and each axis's direction (DESIGN.md §1).
+// screw leads, the counts per revolution and each axis's direction (docs/design.md §7.1).
 
 #include <cmath>
 #include <cstdint>

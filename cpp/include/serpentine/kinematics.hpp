@@ -1,5 +1,5 @@
 #pragma once
-// Forward and inverse kinematics of DESIGN.md §2:
+// Forward and inverse kinematics of docs/design.md §3:
 //   T_{j-1,j} = Rz(alpha_j) * Rx(theta_j) * Trans(0, L_j, 0),  frame 0 = base frame at a_0,
 // with a_0 = (0, base, base_height) on the rail. Every function here is O(N), writes into
 // caller-owned storage and allocates nothing.

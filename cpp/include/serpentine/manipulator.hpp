@@ -1,5 +1,5 @@
 #pragma once
-// The manipulator description (DESIGN.md §1): an immutable model every other part reads.
+// The manipulator description (docs/design.md §2): an immutable model every other part reads.
 // Lengths in mm, angles in radians. `prototype()` is the paper's arm.
 
 #include <cmath>
@@ -46,7 +46,7 @@ struct Manipulator {
     return cable_phase[section - 1] + cable * (2.0 * pi / cables_per_section);
   }
 
-  /// A uniform arm with the defaults of DESIGN.md §1.
+  /// A uniform arm with the defaults of docs/design.md §2.
   static Manipulator uniform(int sections, double length, double limit = pi / 6.0) {
     if (sections < 1) throw std::invalid_argument("sections: expected >= 1, got " + std::to_string(sections));
     Manipulator m;

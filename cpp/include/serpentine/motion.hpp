@@ -1,5 +1,5 @@
 #pragma once
-// From arrangements to motors (DESIGN.md §4). An arrangement (angles, base) becomes 3N+1
+// From arrangements to motors (docs/design.md §7). An arrangement (angles, base) becomes 3N+1
 // absolute targets in counts; every step then gets one CiA 402 profile-position trapezoid per
 // axis (0x607A target, 0x6081 profile velocity, 0x6083 = 0x6084 acceleration), all ending at
 // the same instant within each drive's limits. Also the software position limits 0x607D that

@@ -1,5 +1,5 @@
 #pragma once
-// The path of follow-the-leader (DESIGN.md §3): a polyline of the points the tip has passed,
+// The path of follow-the-leader (docs/design.md §5.1): a polyline of the points the tip has passed,
 // with locations on it, and the paper's joint placement: the next joint behind a joint is the
 // intersection of a sphere of radius L around it with the path. The search is local (it starts
 // from the joint's previous location), so its cost does not grow with the length of the path.

@@ -1,5 +1,5 @@
 #pragma once
-// The geometric follow-the-leader planner (DESIGN.md §3). The tip is the last point of the
+// The geometric follow-the-leader planner (docs/design.md §5). The tip is the last point of the
 // path; every joint behind it is placed by a sphere/path intersection (path.hpp); the angles
 // follow from the joint points by the analytic inverse. A step either keeps every invariant
 // and limit or is refused with a status that names what it would break, leaving the planner
@@ -238,7 +238,7 @@ class Planner {
     for (int j = 0; j <= n_; ++j) out.row(j) = path_.at({hist_segment_(i, j), hist_t_(i, j)}).transpose();
   }
 
-  // -- the modes of DESIGN.md §3 -------------------------------------------------------------
+  // -- the modes of docs/design.md §5.3 -------------------------------------------------------------
 
   /// Mode 1: advance `step` mm along the distal section's direction.
   StepResult advance(double step) noexcept {

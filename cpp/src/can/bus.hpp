@@ -1,5 +1,5 @@
 #pragma once
-// Bus backends of serpentine-can (DESIGN.md §5): the frames the controller sends and receives,
+// Bus backends of serpentine-can (docs/design.md §10.3): the frames the controller sends and receives,
 // carried as Linux `struct can_frame` records (16 bytes: can_id, len, 3 pad bytes, data[8]).
 //
 //   socketcan:IFACE   socket(PF_CAN, SOCK_RAW, CAN_RAW) bound to IFACE, error frames enabled

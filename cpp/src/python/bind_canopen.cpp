@@ -1,4 +1,4 @@
-// The sans-IO CANopen core (DESIGN.md §5) in the submodule serpentine._core.canopen: CAN frames,
+// The sans-IO CANopen core (docs/design.md §9) in the submodule serpentine._core.canopen: CAN frames,
 // candump text, the CiA 301 / CiA 402 codecs, the CiA 402 drive simulator with its fault injection
 // and the simulated network of drives. Time is an int of monotonic nanoseconds chosen by the
 // caller, as in C++. serpentine.can is the Pythonic layer over this (python-can buses, plan runner,

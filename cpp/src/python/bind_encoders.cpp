@@ -1,4 +1,4 @@
-// The AS5048A daisy-chain codec and the simulated chain (DESIGN.md §6), in the submodule
+// The AS5048A daisy-chain codec and the simulated chain (docs/design.md §12), in the submodule
 // serpentine._core.encoders. Bytes in and out are Python `bytes` (any 1-D byte buffer is
 // accepted: bytes, bytearray, memoryview, numpy uint8); angles are numpy (N, 2) arrays.
 // serpentine.encoders is the Pythonic layer over this.

@@ -231,7 +231,7 @@ constexpr DriveState next_state(DriveState state, DriveCommand command) noexcept
   return state;
 }
 
-/// The host's next controlword on the way to operation enabled (DESIGN.md §5: 0x06 -> 0x07 ->
+/// The host's next controlword on the way to operation enabled (docs/design.md §9.3: 0x06 -> 0x07 ->
 /// 0x0F, and from fault 0x00 then 0x80 so that bit 7 has a rising edge). `previous` is the
 /// controlword last sent. Empty while the drive is in a state it leaves by itself (not ready
 /// to switch on, fault reaction active) or in a statusword that decodes to nothing.

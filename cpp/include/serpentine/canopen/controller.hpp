@@ -1,5 +1,5 @@
 #pragma once
-// The plan executor (DESIGN.md §5): a sans-IO CANopen master that brings up every drive of a
+// The plan executor (docs/design.md §9): a sans-IO CANopen master that brings up every drive of a
 // plan and runs its steps in CiA 402 profile position mode. Frames and time in (`receive`,
 // `bus_event`, `tick`), frames out (`tx_front` / `tx_pop`), status codes out. No sockets, no
 // clock, no exceptions and no allocation after construction: the same object runs in the

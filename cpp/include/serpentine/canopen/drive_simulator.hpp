@@ -1,7 +1,7 @@
 #pragma once
 // A CiA 402 servo drive on CANopen, simulated without I/O: frames and time in
 // (`receive`, `tick`), frames out (`collect`). It stands in for the real drives in every test
-// (DESIGN.md §5), so it is strict where a real drive is strict (SDO aborts, the FSA, software
+// (docs/design.md §10.2), so it is strict where a real drive is strict (SDO aborts, the FSA, software
 // limits) and it can misbehave on request (the fault injection API at the end of the class).
 //
 // Model:
@@ -398,7 +398,7 @@ class DriveSimulator {
   const DriveCounters& counters() const noexcept { return counters_; }
 
   // -------------------------------------------------------------------------------------------
-  // Fault injection. Each models a failure the host must detect and react to (DESIGN.md §5).
+  // Fault injection. Each models a failure the host must detect and react to (docs/design.md §10.2).
 
   /// The next `count` frames meant for this drive are lost on the way (the host learns only
   /// from a timeout).

@@ -1,5 +1,5 @@
 #pragma once
-// CAN frames as CANopen uses them (DESIGN.md §5): 11-bit ids, up to 8 data bytes, the COB-id
+// CAN frames as CANopen uses them (docs/design.md §9.1): 11-bit ids, up to 8 data bytes, the COB-id
 // layout of the CiA 301 predefined connection set, little-endian payloads, and candump text
 // for logs and fixtures. Nothing here allocates or throws, so it can sit in the real-time loop.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Elementary rotations of DESIGN.md §2: Rz for yaw (alpha), Rx for pitch (theta).
+// Elementary rotations of docs/design.md §3: Rz for yaw (alpha), Rx for pitch (theta).
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 #pragma once
-// Sans-IO codec of an AS5048A (14-bit magnetic angle encoder) SPI daisy chain, DESIGN.md §6.
+// Sans-IO codec of an AS5048A (14-bit magnetic angle encoder) SPI daisy chain, docs/design.md §12.
 // Bytes in, words and joint angles out: no transport, no exceptions, no allocation on the
 // per-sample path, so the same code serves the real-time loop, the tests and the bindings.
 //
