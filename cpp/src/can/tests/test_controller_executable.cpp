@@ -484,7 +484,9 @@ TEST(Loop, TheRealTimeLoopOverAnFdAllocatesNothing) {
   canopen::describe_fault(controller.fault(), text, sizeof text);
   EXPECT_EQ(report.status, canopen::ControllerStatus::completed) << text;
   EXPECT_EQ(during, 0u);
-  EXPECT_GT(report.cycles, 300u);
+  // Enough cycles for the zero above to mean something: every step takes several (set-point,
+  // acknowledge, target reached); a count of wall-clock cycles would fail on a loaded machine.
+  EXPECT_GT(report.cycles, 10u * plan.steps());
   std::printf(
       "real-time loop: %llu cycles, %llu overruns, work max %.0f us mean %.1f us, latency max %.0f us "
       "mean %.1f us, ENOBUFS %llu\n",
