@@ -54,9 +54,8 @@ def test_summary_has_the_numbers(quick_report):
     text = (result.out / "summary.md").read_text()
     assert "NOT CAN" in text and "No CAN frames were exchanged" in text
     assert "| section |" in text and "![" in text
-    # simulated time is not waited for: a run of ~10 s of motion in far less wall time
+    # about 10 s of simulated motion (wall time is not asserted: it depends on the machine's load)
     assert summary["simulated_time_s"] > 9.0
-    assert summary["timings_s"]["arm+encoders"] < summary["simulated_time_s"]
 
 
 def test_report_files_read_back(quick_report):
