@@ -26,6 +26,7 @@ __all__ = [
     "RunSummary",
     "summarize",
     "deviation_history",
+    "chord_deviation",
 ]
 
 
@@ -156,3 +157,46 @@ def summarize(arrangements: Sequence[Arrangement], start: Arrangement | None = N
         tip_travel=float(np.linalg.norm(np.diff(tips, axis=0), axis=1).sum()),
         bounds=np.array([joints.min(axis=0), joints.max(axis=0)]),
     )
+
+
+def chord_deviation(joints, path) -> np.ndarray:
+    """Chord deviation of every section of an arm whose joints lie on ``path``, (N,) mm.
+
+    For arms recorded without the planner (a plan file, a history): section j's deviation is the
+    largest distance from its chord a_{j-1} a_j of the path between the two joints. The path is
+    a polyline, so that largest distance is at one of its vertices; the joints are placed on it
+    by their nearest points. Equals the planner's tracked deviation when ``path`` is the path
+    its tip travelled.
+
+    Parameters
+    ----------
+    joints : array_like, shape (N+1, 3)
+        Joint points a_0..a_N, mm.
+    path : array_like, shape (P, 3)
+        The path polyline from behind a_0 to (at least) the tip, P >= 2.
+    """
+    a = np.asarray(joints, dtype=float)
+    p = np.asarray(path, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 2:
+        raise ValueError(f"joints: expected shape (N+1, 3) with N >= 1, got {a.shape}")
+    if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 2:
+        raise ValueError(f"path: expected shape (P, 3) with P >= 2, got {p.shape}")
+    along = p[1:] - p[:-1]
+    lengths = np.linalg.norm(along, axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(lengths)])
+    squared = np.maximum(lengths**2, 1e-300)
+    # Arc length of every joint's nearest point on the path.
+    t = np.clip(np.einsum("jsk,sk->js", a[:, None, :] - p[None, :-1], along) / squared, 0.0, 1.0)
+    foot = p[None, :-1] + t[..., None] * along[None]
+    nearest = np.argmin(np.einsum("jsk,jsk->js", a[:, None] - foot, a[:, None] - foot), axis=1)
+    s = arc[nearest] + t[np.arange(len(a)), nearest] * lengths[nearest]
+    out = np.zeros(len(a) - 1)
+    for j in range(1, len(a)):
+        inside = (arc > s[j - 1]) & (arc < s[j])
+        if not inside.any():
+            continue
+        chord = a[j] - a[j - 1]
+        offset = p[inside] - a[j - 1]
+        u = np.clip(offset @ chord / max(chord @ chord, 1e-300), 0.0, 1.0)
+        out[j - 1] = np.linalg.norm(offset - u[:, None] * chord, axis=1).max()
+    return out

@@ -15,6 +15,7 @@ from .demo import add_demo_command
 from .errors import InputError, ManipulatorError
 from .manipulator import Manipulator
 from .urdf import add_urdf_command
+from .view import add_view_command
 
 __all__ = ["main"]
 
@@ -247,6 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
     cli_run.add_parser(sub)
     add_urdf_command(sub)
     add_demo_command(sub)
+    add_view_command(sub)
     return parser
 
 

@@ -19,6 +19,8 @@ import math
 import sys
 import time
 
+from .view import add_view_option, hold, open_beside
+
 __all__ = ["add_parser", "ProgressBar"]
 
 _EXIT_SETUP = 1
@@ -64,6 +66,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--realtime", action="store_true", help="with --simulate: run on the wall clock, drives in a thread"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_view_option(p)
     p.set_defaults(run=_cmd_run)
     return p
 
@@ -150,6 +153,9 @@ def _cmd_run(args) -> int:
             file=sys.stderr,
         )
         return 2
+    if args.view is not None and args.history is None:
+        print("serpentine run: error: --view follows the run's history: give --history FILE", file=sys.stderr)
+        return 2
     if args.sync_ms * 1000 < args.cycle_us:
         print("serpentine run: error: --sync-ms: expected at least one loop cycle", file=sys.stderr)
         return 2
@@ -160,7 +166,7 @@ def _cmd_run(args) -> int:
         return _EXIT_SETUP
     config = scan.default_config(sync_ms=args.sync_ms, approach=args.approach, steps=args.steps)
 
-    network = bus = None
+    network = bus = view = None
     try:
         if args.simulate:
             channel = args.bus.partition(":")[2] if args.bus else None
@@ -184,6 +190,7 @@ def _cmd_run(args) -> int:
             clock = scan.MonotonicClock()
             where = f"bus {args.bus}"
         bar = None if args.no_progress else ProgressBar()
+        view = open_beside(args.history, args.view)
         try:
             runner = scan.PlanRunner(
                 args.plan,
@@ -226,8 +233,11 @@ def _cmd_run(args) -> int:
             print(f"wall time          {wall:.3f} s for {result.duration_s:.3f} s simulated")
         if not result.completed:
             print(f"serpentine run: FAULT: {result.reason}", file=sys.stderr)
+        hold(view)
         return result.exit_code
     finally:
+        if view is not None:
+            view.close()
         if network is not None:
             network.close()
         elif bus is not None:

@@ -65,6 +65,7 @@ from .cables import counts_to_mm
 from .cli_types import positive_int
 from .errors import InputError
 from .manipulator import Manipulator
+from .view import add_view_option
 
 __all__ = [
     "Imperfections",
@@ -1168,11 +1169,16 @@ def add_demo_command(sub) -> argparse.ArgumentParser:
     p.add_argument("--steps", type=positive_int, metavar="K", help="run only the first K planner steps")
     p.add_argument("--quick", action="store_true", help=f"reduced run for CI (the first {QUICK_STEPS} steps)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_view_option(p)
     p.set_defaults(run=_cmd_demo)
     return p
 
 
 def _cmd_demo(args) -> int:
+    from .view import hold, open_beside
+    from .view.sources import open_source
+
+    view = open_beside(Path(args.out) / "history.sqlite", args.view)  # the run, live
     try:
         result = run_demo(
             args.out,
@@ -1183,7 +1189,12 @@ def _cmd_demo(args) -> int:
         )
     except (ExecutorUnavailable, ExecutionFailed) as exc:
         print(f"serpentine demo: error: {exc}", file=sys.stderr)
+        if view is not None:
+            view.close()
         return 2
     for line in result.lines():
         print(line)
+    if view is not None:  # then the report folder: the plan with the measured arm beside it
+        view.show(open_source(args.out))
+        hold(view)
     return 0
