@@ -10,13 +10,14 @@ jobs=${SERPENTINE_JOBS:-2}
 
 step() { printf '\n== %s\n' "$*"; }
 
-step "system packages (Eigen, GoogleTest, SQLite, clang-format)"
+step "system packages (Eigen, GoogleTest, SQLite, clang-format, Chromium)"
 need=()
 [ -f /usr/include/eigen3/Eigen/Core ] || need+=(libeigen3-dev)
 [ -f /usr/include/gtest/gtest.h ] || need+=(libgtest-dev)
 [ -f /usr/include/sqlite3.h ] || need+=(libsqlite3-dev)  # the history of serpentine-can
 command -v clang-format >/dev/null || need+=(clang-format)
 command -v cmake >/dev/null || need+=(cmake)
+command -v chromium >/dev/null || need+=(chromium)  # headless, for the browser test of serpentine view
 if [ ${#need[@]} -gt 0 ]; then
   sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
   $sudo apt-get update -qq

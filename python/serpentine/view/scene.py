@@ -122,7 +122,9 @@ class ArmScene:
                 point_size=0.4 * self.radius,
                 point_shape="circle",
             )
-        self.limit_label = scene.add_label("/arm/limit_label", "", font_screen_scale=0.8)
+        self.limit_label = scene.add_label(
+            "/arm/limit_label", "", font_screen_scale=0.8, anchor="bottom-center", depth_test=False
+        )
         self.shown: int | None = None
 
     def _rail_and_grid(self) -> None:
@@ -182,7 +184,8 @@ class ArmScene:
                     _place(cylinder, measured[j], measured[j + 1], None)
             closest = track.closest_limit(t)
             self.limit_label.text = f"closest limit: {closest}"
-            self.limit_label.position = tuple(joints[closest.joint - 1] + (0.0, 0.0, 2.5 * self.radius))
+            # above the joint, clear of the arm
+            self.limit_label.position = tuple(joints[closest.joint - 1] + (0.0, 0.0, 4.0 * self.radius))
             self._line("/path/travelled", track.travelled(t), COLOURS["travelled"], 3.0)
             self._line("/path/ahead", track.ahead(t), COLOURS["ahead"], 2.0)
         self.shown = t

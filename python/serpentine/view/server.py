@@ -222,7 +222,7 @@ def camera_presets(points: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre, size = (lo + hi) / 2, float(np.max(hi - lo)) + 0.2
     return {
-        "oblique": (centre + np.array([0.55, -0.45, 0.45]) * size, centre),
+        "oblique": (centre + np.array([0.42, -0.36, 0.30]) * size, centre),
         "along the rail": (np.array([0.0, lo[1] - 0.6 * size, hi[2] + 0.25 * size]), centre),
         "top": (centre + np.array([0.0, -1e-3, 1.0]) * size, centre),
         "side": (centre + np.array([1.0, 0.0, 0.05]) * size, centre),
