@@ -14,7 +14,8 @@ in DESIGN.md §2):
   limit;
 - the path the tip travelled (dark blue), the path it is planned to take (light blue) and the
   target points (grey);
-- where encoder data exist, the measured arm: translucent violet cylinders over the planned one.
+- where encoder data exist, the measured arm: thinner violet cylinders inside the planned arm,
+  which is then drawn translucent.
 """
 
 from __future__ import annotations
@@ -84,6 +85,8 @@ class ArmScene:
             color=COLOURS["carriage"],
             dimensions=tuple(v * M_PER_MM for v in _CARRIAGE_MM),
         )
+        # With a measured arm inside, the planned one is translucent so that the measured shows.
+        measured = track.measured_joints is not None
         self.sections = [
             scene.add_cylinder(
                 f"/arm/section{j}",
@@ -91,6 +94,7 @@ class ArmScene:
                 height=float(m.length[j - 1]) * M_PER_MM,
                 color=tuple(ramp(0.0)),
                 radial_segments=24,
+                opacity=0.45 if measured else None,
             )
             for j in range(1, m.sections + 1)
         ]
@@ -102,14 +106,13 @@ class ArmScene:
         ]
         self.tip = scene.add_icosphere("/arm/tip", radius=0.5 * self.radius, color=(40, 40, 40))
         self.measured = []
-        if track.measured_joints is not None:
+        if measured:
             self.measured = [
                 scene.add_cylinder(
                     f"/measured/section{j}",
-                    radius=0.75 * self.radius,
+                    radius=0.5 * self.radius,
                     height=float(m.length[j - 1]) * M_PER_MM,
                     color=COLOURS["measured"],
-                    opacity=0.55,
                     radial_segments=16,
                 )
                 for j in range(1, m.sections + 1)
@@ -122,9 +125,7 @@ class ArmScene:
                 point_size=0.4 * self.radius,
                 point_shape="circle",
             )
-        self.limit_label = scene.add_label(
-            "/arm/limit_label", "", font_screen_scale=0.8, anchor="bottom-center", depth_test=False
-        )
+        self.limit_label = scene.add_label("/arm/limit_label", "", font_screen_scale=0.8)
         self.shown: int | None = None
 
     def _rail_and_grid(self) -> None:
@@ -189,6 +190,10 @@ class ArmScene:
             self._line("/path/travelled", track.travelled(t), COLOURS["travelled"], 3.0)
             self._line("/path/ahead", track.ahead(t), COLOURS["ahead"], 2.0)
         self.shown = t
+
+    def show_measured(self, visible: bool) -> None:
+        for cylinder in self.measured:
+            cylinder.visible = bool(visible)
 
     def _line(self, name: str, points_mm: np.ndarray, colour, width: float) -> None:
         p = np.asarray(points_mm) * M_PER_MM

@@ -119,6 +119,9 @@ class View:
             self.speed = gui.add_number("steps/s", initial_value=20.0, min=0.1, max=1000.0, step=1.0)
             self.follow = gui.add_checkbox("follow newest", initial_value=track.live, visible=track.live)
             self.cameras = gui.add_button_group("camera", ["along the rail", "top", "side"])
+            if self.scene.measured:
+                shown = gui.add_checkbox("measured arm", initial_value=True)
+                shown.on_update(lambda _: self.scene.show_measured(shown.value))
             self.readout = gui.add_markdown("")
             gui.add_markdown(legend(track.measured_joints is not None))
             for note in track.notes:
@@ -222,7 +225,7 @@ def camera_presets(points: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre, size = (lo + hi) / 2, float(np.max(hi - lo)) + 0.2
     return {
-        "oblique": (centre + np.array([0.42, -0.36, 0.30]) * size, centre),
+        "oblique": (centre + np.array([0.52, -0.24, 0.30]) * size, centre),
         "along the rail": (np.array([0.0, lo[1] - 0.6 * size, hi[2] + 0.25 * size]), centre),
         "top": (centre + np.array([0.0, -1e-3, 1.0]) * size, centre),
         "side": (centre + np.array([1.0, 0.0, 0.05]) * size, centre),
