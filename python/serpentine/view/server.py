@@ -9,6 +9,8 @@ behind the writer.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import threading
 
@@ -64,7 +66,10 @@ class View:
             raise ValueError(f"period: expected a number of seconds > 0, got {period!r}")
         self.follower = source if isinstance(source, HistoryFollower) else None
         self.period = float(period)
-        self.server = viser.ViserServer(host=HOST, port=port, verbose=False, label="serpentine view")
+        # viser prints a banner (and "Server stopped") even when not verbose; the CLI says where
+        # the view is in one line of its own.
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server = viser.ViserServer(host=HOST, port=port, verbose=False, label="serpentine view")
         self.server.gui.configure_theme(control_width="medium", show_share_button=False)
         self._lock = threading.RLock()
         self._stop = threading.Event()
@@ -215,7 +220,8 @@ class View:
             return
         self._stop.set()
         self._thread.join(timeout=5 * self.period + 1.0)
-        self.server.stop()
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
 
 
 def camera_presets(points: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
