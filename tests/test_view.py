@@ -237,3 +237,50 @@ def test_run_view_needs_a_history(capsys, tmp_path, helix_plan):
     plan.write_text(helix_plan.to_text())
     assert main(["run", str(plan), "--simulate", "--view", "0"]) == 2
     assert "--view follows the run's history: give --history FILE" in capsys.readouterr().err
+
+
+def _serve_then_interrupt(args, cwd):
+    """Run a `serpentine` command with --view 0 until it says it is serving, then Ctrl-C it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen(
+        [sys.executable, "-m", "serpentine", *args, "--view", "0"],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+    )
+    lines = []
+    try:
+        for line in p.stdout:
+            lines.append(line)
+            if line.startswith("view: serving http://127.0.0.1:"):
+                p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=60) == 0, "".join(lines)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    return "".join(lines)
+
+
+def test_run_with_view_serves_beside_the_job_until_interrupted(tmp_path, helix):
+    write_plan(tmp_path / "p.plan", helix.manipulator, (helix.angles[:6], helix.base[:6]))
+    out = _serve_then_interrupt(
+        ["run", "p.plan", "--simulate", "--history", "h.db", "--no-progress"], tmp_path
+    )
+    view = out.index("view: http://127.0.0.1:")
+    assert view < out.index("run: p.plan: 6 steps") < out.index("steps              6 of 6 completed")
+    assert out.index("view: serving") > out.index("faults             none")
+
+
+def test_demo_with_view_serves_its_report_folder_after_the_run(tmp_path):
+    out = _serve_then_interrupt(
+        ["demo", "--out", "d", "--executor", "ideal-drives", "--steps", "4", "--no-progress"], tmp_path
+    )
+    assert out.index("view: http://127.0.0.1:") < out.index("report ") < out.index("view: serving")

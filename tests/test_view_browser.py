@@ -71,12 +71,7 @@ class ViewProcess:
                 return found
 
     def close(self):
-        self.process.terminate()
-        try:
-            self.process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
+        browser.stop(self.process)
 
 
 def project(points_m: np.ndarray, position: np.ndarray, look_at: np.ndarray) -> np.ndarray:

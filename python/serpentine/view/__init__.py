@@ -14,7 +14,7 @@ import sys
 import threading
 from pathlib import Path
 
-from ..cli_types import positive_float
+from ..cli_types import positive_float, positive_int
 
 __all__ = ["add_view_command", "add_view_option", "open_beside", "hold"]
 
@@ -72,7 +72,7 @@ def add_view_command(sub) -> argparse.ArgumentParser:
     p.add_argument("--drives", metavar="CSV", help="drive log of the same run (the feed), with --encoders")
     planned = p.add_argument_group("scenario or points CSV (as serpentine follow)")
     planned.add_argument("--manipulator", metavar="FILE", help="manipulator TOML file")
-    planned.add_argument("--sections", type=int, help="number of sections (keeps the path's shape)")
+    planned.add_argument("--sections", type=positive_int, help="number of sections (keeps the path's shape)")
     planned.add_argument("--length", type=positive_float, help="section length, mm")
     planned.add_argument("--step", type=positive_float, help="largest tip move per step, mm")
     p.set_defaults(run=_cmd_view)
@@ -121,8 +121,8 @@ def hold(view, message: str = "") -> None:
     """Serve until Ctrl-C (or SIGTERM), then close the view."""
     if view is None:
         return
-    print(message or f"view: serving {view.url}; Ctrl-C to stop", file=sys.stderr, flush=True)
-    try:
+    try:  # Ctrl-C may come as soon as the line is out, even before the wait
+        print(message or f"view: serving {view.url}; Ctrl-C to stop", file=sys.stderr, flush=True)
         threading.Event().wait()
     except KeyboardInterrupt:
         pass
