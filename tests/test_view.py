@@ -284,3 +284,16 @@ def test_demo_with_view_serves_its_report_folder_after_the_run(tmp_path):
         ["demo", "--out", "d", "--executor", "ideal-drives", "--steps", "4", "--no-progress"], tmp_path
     )
     assert out.index("view: http://127.0.0.1:") < out.index("report ") < out.index("view: serving")
+
+
+def test_view_options_resolve_a_points_csv_and_a_resized_scenario(tmp_path):
+    from serpentine.cli import build_parser
+    from serpentine.view import source_from_args
+
+    points = tmp_path / "pts.csv"
+    points.write_text("x,y,z\n0,1150,0\n10,1200,0\n20,1250,0\n")
+    track = source_from_args(build_parser().parse_args(["view", str(points), "--step", "5"]))
+    np.testing.assert_allclose(track.targets, [[0, 1150, 0], [10, 1200, 0], [20, 1250, 0]])
+    np.testing.assert_allclose(track.joints[-1, -1], [20, 1250, 0], atol=1e-9)
+    track = source_from_args(build_parser().parse_args(["view", "sbend-185", "--sections", "8"]))
+    assert track.manipulator.sections == 8 and track.joints.shape[1] == 9

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..cli_types import positive_float, positive_int
 
-__all__ = ["add_view_command", "add_view_option", "open_beside", "hold"]
+__all__ = ["add_view_command", "add_view_option", "source_from_args", "open_beside", "hold"]
 
 DEFAULT_PORT = 8080  # as server.DEFAULT_PORT, without importing viser for the parser
 
@@ -79,7 +79,9 @@ def add_view_command(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _cmd_view(args) -> int:
+def source_from_args(args):
+    """The Track or HistoryFollower that ``serpentine view`` options name (a scenario or a CSV is
+    resolved as ``serpentine follow`` resolves it)."""
     from ..cli import _follow_setup
     from ..scenarios import SCENARIOS
     from .sources import open_source
@@ -88,8 +90,11 @@ def _cmd_view(args) -> int:
     if args.source in SCENARIOS or args.source.lower().endswith(".csv"):
         args.scenario = args.source
         scenario = _follow_setup(args)
-    source = open_source(args.source, scenario=scenario, encoder_log=args.encoders, drive_log=args.drives)
-    view = _open(source, args.port, args.period)
+    return open_source(args.source, scenario=scenario, encoder_log=args.encoders, drive_log=args.drives)
+
+
+def _cmd_view(args) -> int:
+    view = _open(source_from_args(args), args.port, args.period)
     hold(view)
     return 0
 
