@@ -297,3 +297,26 @@ def test_view_options_resolve_a_points_csv_and_a_resized_scenario(tmp_path):
     np.testing.assert_allclose(track.joints[-1, -1], [20, 1250, 0], atol=1e-9)
     track = source_from_args(build_parser().parse_args(["view", "sbend-185", "--sections", "8"]))
     assert track.manipulator.sections == 8 and track.joints.shape[1] == 9
+
+
+def test_live_view_draws_the_newest_step_at_the_next_poll(tmp_path, helix_plan):
+    from serpentine.view.server import View
+
+    db = tmp_path / "h.db"
+    h = _write_run(db, helix_plan, range(3))
+    view = View(HistoryFollower(db), port=0, period=1000.0)  # its own loop never ticks: we do
+    try:
+        assert view.scene.shown == 2 and view.slider.value == 2
+        for s in range(3, 40):
+            h.insert_step(helix_plan, s, 0.0, 0.0)
+        view.tick()  # one period later
+        assert view.scene.shown == 39 and view.slider.value == 39 and view.slider.max == 39
+        assert "**step 39 of 200 (40 recorded)**" in view.readout.content
+        view.follow.value = False  # the operator scrubs back: new steps no longer move the view
+        view.slider.value = 10
+        h.insert_step(helix_plan, 40, 0.0, 0.0)
+        view.tick()
+        assert view.scene.shown == 10 and view.slider.max == 40
+    finally:
+        view.close()
+        h.close()
