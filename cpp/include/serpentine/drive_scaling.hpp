@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <sstream>
+#include <string>
 
 #include "serpentine/manipulator.hpp"
 
@@ -15,15 +17,53 @@ inline double counts_per_mm(const Manipulator& m, int axis) noexcept {
   return m.axis_direction[axis] * m.counts_per_rev / lead;
 }
 
+/// The positions a drive can hold: CiA 402 targets (0x607A) and positions are INTEGER32 counts.
+inline constexpr std::int64_t drive_position_min = -2147483648LL;
+inline constexpr std::int64_t drive_position_max = 2147483647LL;
+
+/// `counts` rounded to the nearest count when a drive can hold it (within INTEGER32; NaN never),
+/// else false with `out` saturated at the nearer end (the cast of an out-of-range double to an
+/// integer would be undefined).
+inline bool to_drive_position(double counts, std::int64_t& out) noexcept {
+  const double rounded = std::round(counts);  // half away from zero, as llround
+  if (rounded >= static_cast<double>(drive_position_min) &&
+      rounded <= static_cast<double>(drive_position_max)) {
+    out = static_cast<std::int64_t>(rounded);
+    return true;
+  }
+  out = counts > 0 ? drive_position_max : drive_position_min;
+  return false;
+}
+
 /// Absolute targets of every axis (3N cables section-major, then the feed), rounded to counts.
-inline void axis_counts(const Manipulator& m, CableRef dl, double base,
-                        Eigen::Ref<Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>> counts) noexcept {
+/// Returns -1, or the first axis whose count a drive cannot hold (outside INTEGER32: its count
+/// is then saturated, see to_drive_position).
+inline int axis_counts(const Manipulator& m, CableRef dl, double base,
+                       Eigen::Ref<Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>> counts) noexcept {
+  int bad = -1;
+  const auto put = [&](int axis, double mm) {
+    if (!to_drive_position(mm * counts_per_mm(m, axis), counts[axis]) && bad < 0) bad = axis;
+  };
   for (int k = 0; k < m.sections(); ++k)
-    for (int i = 0; i < cables_per_section; ++i) {
-      const int axis = cables_per_section * k + i;
-      counts[axis] = std::llround(dl(k, i) * counts_per_mm(m, axis));
-    }
-  counts[m.feed_axis()] = std::llround(base * counts_per_mm(m, m.feed_axis()));
+    for (int i = 0; i < cables_per_section; ++i) put(cables_per_section * k + i, dl(k, i));
+  put(m.feed_axis(), base);
+  return bad;
+}
+
+/// Why axis `axis` cannot be sent to `mm` (its cable length change or base displacement): the
+/// message for a count outside INTEGER32 (setup-time code; allocates).
+inline std::string drive_position_error(const Manipulator& m, int axis, double mm) {
+  std::ostringstream out;
+  out.precision(6);
+  out << "axis " << axis;
+  if (axis == m.feed_axis())
+    out << " (the feed): base " << mm << " mm";
+  else
+    out << " (section " << axis / cables_per_section + 1 << " cable " << axis % cables_per_section
+        << "): " << mm << " mm of cable";
+  out << " is " << mm * counts_per_mm(m, axis) << " counts: expected " << drive_position_min << " .. "
+      << drive_position_max << " (the drive's 32-bit position range)";
+  return out.str();
 }
 
 /// Position of an axis in mm (cable length change or base displacement) from its counts.

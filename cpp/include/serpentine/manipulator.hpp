@@ -2,7 +2,9 @@
 // The manipulator description (DESIGN.md §1): an immutable model every other part reads.
 // Lengths in mm, angles in radians. `prototype()` is the paper's arm.
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -15,6 +17,17 @@ namespace serpentine {
 
 inline constexpr double pi = 3.14159265358979323846;
 inline constexpr int cables_per_section = 3;
+/// The most sections a description may have. DESIGN.md asks that 1000 still work; the bound is
+/// ten times that, so that a typo (`sections = 100000`) is refused at once instead of planning
+/// for minutes (the software position limits sum over the joints each cable crosses: O(N^2)).
+inline constexpr int max_sections = 10000;
+/// CANopen node ids are 1..127 (canopen::max_node_id). An arm with more axes than one bus can
+/// address (over 42 sections) is for planning and analysis only: its ids may run to 3N+1, and
+/// neither a plan file nor serpentine-can accepts it.
+inline constexpr int largest_node_id = 127;
+/// The most encoder counts per motor revolution: CiA 402 gives the position encoder resolution
+/// (0x608F) as UNSIGNED32.
+inline constexpr double max_counts_per_rev = 4294967295.0;
 
 struct Manipulator {
   Eigen::VectorXd lengths;  ///< L_j of every section, mm (size N)
@@ -48,7 +61,9 @@ struct Manipulator {
 
   /// A uniform arm with the defaults of DESIGN.md §1.
   static Manipulator uniform(int sections, double length, double limit = pi / 6.0) {
-    if (sections < 1) throw std::invalid_argument("sections: expected >= 1, got " + std::to_string(sections));
+    if (sections < 1 || sections > max_sections)
+      throw std::invalid_argument("sections: expected 1 .. " + std::to_string(max_sections) + ", got " +
+                                  std::to_string(sections));
     Manipulator m;
     m.lengths = Eigen::VectorXd::Constant(sections, length);
     m.angle_limits = Angles::Constant(sections, 2, limit);
@@ -65,6 +80,30 @@ struct Manipulator {
   static Manipulator prototype() { return uniform(6, 185.0); }
 };
 
+/// The largest node id an axis of `m` may have: 127, or 3N+1 for an arm with more axes than
+/// one CAN bus can address (see largest_node_id).
+inline int node_id_limit(const Manipulator& m) noexcept { return std::max(largest_node_id, m.axes()); }
+
+/// One entry of the encoder daisy chain's order, "J.yaw" or "J.pitch" with J a joint 1..sections
+/// written in digits only: the rule of the description file and of the plan file. Sets `joint`
+/// (1-based) and `axis` (0 yaw, 1 pitch) when it is one.
+inline bool parse_encoder_entry(const std::string& text, int sections, int& joint, int& axis) noexcept {
+  const std::size_t dot = text.find('.');
+  if (dot == std::string::npos || dot == 0) return false;
+  long value = 0;
+  for (std::size_t i = 0; i < dot; ++i) {
+    if (text[i] < '0' || text[i] > '9') return false;
+    value = value * 10 + (text[i] - '0');
+    if (value > sections) return false;  // also keeps `value` from overflowing
+  }
+  if (value < 1) return false;
+  const std::string name = text.substr(dot + 1);
+  if (name != "yaw" && name != "pitch") return false;
+  joint = static_cast<int>(value);
+  axis = name == "yaw" ? 0 : 1;
+  return true;
+}
+
 /// Empty when the model is consistent, else what is wrong: field, value and what is allowed.
 inline std::string validation_error(const Manipulator& m) {
   std::ostringstream out;
@@ -74,6 +113,9 @@ inline std::string validation_error(const Manipulator& m) {
   };
   const int n = m.sections();
   if (n < 1) return "lengths: expected at least one section, got 0";
+  if (n > max_sections)
+    return "lengths: expected at most " + std::to_string(max_sections) + " sections, got " +
+           std::to_string(n);
   for (int j = 0; j < n; ++j) {
     if (!(std::isfinite(m.lengths[j]) && m.lengths[j] > 0)) {
       out << "lengths[" << j << "] = " << m.lengths[j] << ": expected a finite length > 0 mm";
@@ -118,6 +160,10 @@ inline std::string validation_error(const Manipulator& m) {
   if (!positive("cable_lead", m.cable_lead) || !positive("feed_lead", m.feed_lead) ||
       !positive("counts_per_rev", m.counts_per_rev))
     return out.str();
+  if (m.counts_per_rev > max_counts_per_rev) {
+    out << "counts_per_rev = " << m.counts_per_rev << ": expected at most 4294967295 (0x608F is UNSIGNED32)";
+    return out.str();
+  }
   if (m.axis_direction.size() != m.axes())
     return "axis_direction: expected " + std::to_string(m.axes()) + " values, got " +
            std::to_string(m.axis_direction.size());
@@ -129,16 +175,22 @@ inline std::string validation_error(const Manipulator& m) {
   if (m.node_id.size() != m.axes())
     return "node_id: expected " + std::to_string(m.axes()) + " values, got " +
            std::to_string(m.node_id.size());
+  // Linear: a table of the axis that took each id.
+  const int top = node_id_limit(m);
+  std::vector<int> user(static_cast<std::size_t>(top) + 1, -1);
   for (int a = 0; a < m.axes(); ++a) {
-    if (m.node_id[a] < 1) {
-      out << "node_id[" << a << "] = " << m.node_id[a] << ": expected >= 1";
+    const int id = m.node_id[a];
+    if (id < 1 || id > top) {
+      out << "node_id[" << a << "] = " << id << ": expected 1 .. " << top
+          << (top == largest_node_id ? " (CANopen node ids)" : " (one per axis)");
       return out.str();
     }
-    for (int b = 0; b < a; ++b)
-      if (m.node_id[a] == m.node_id[b]) {
-        out << "node_id[" << a << "] = " << m.node_id[a] << ": already used by axis " << b;
-        return out.str();
-      }
+    if (user[static_cast<std::size_t>(id)] >= 0) {
+      out << "node_id[" << a << "] = " << id << ": already used by axis "
+          << user[static_cast<std::size_t>(id)];
+      return out.str();
+    }
+    user[static_cast<std::size_t>(id)] = a;
   }
   return {};
 }

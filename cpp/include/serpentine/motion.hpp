@@ -344,8 +344,13 @@ inline void software_position_limits(const Manipulator& m, Eigen::Ref<Counts> mi
       lo -= margin, hi += margin;
     }
     const double a = lo * counts_per_mm(m, axis), b = hi * counts_per_mm(m, axis);
-    min_counts[axis] = static_cast<std::int64_t>(std::floor(std::min(a, b)));
-    max_counts[axis] = static_cast<std::int64_t>(std::ceil(std::max(a, b)));
+    // Beyond INTEGER32 (or NaN, inf * 0) the value is kept one count outside it, which
+    // validation_error(m, limits) refuses; a cast of any larger double would be undefined.
+    constexpr double below = static_cast<double>(drive_position_min) - 1.0;
+    constexpr double above = static_cast<double>(drive_position_max) + 1.0;
+    const double lowest = std::floor(std::min(a, b)), highest = std::ceil(std::max(a, b));
+    min_counts[axis] = static_cast<std::int64_t>(lowest >= below && lowest <= above ? lowest : below);
+    max_counts[axis] = static_cast<std::int64_t>(highest >= below && highest <= above ? highest : above);
   }
 }
 
@@ -489,7 +494,15 @@ inline MotionResult arrangement_targets(const Manipulator& m, const DriveLimits&
     return result;
   }
   cable_displacements(m, angles, ws.displacements);
-  axis_counts(m, ws.displacements, base, targets);
+  // A count no drive can hold (beyond INTEGER32, where the software limits end) is refused
+  // with its axis, as a target beyond those limits.
+  const int unheld = axis_counts(m, ws.displacements, base, targets);
+  if (unheld >= 0) {
+    result.status =
+        targets[unheld] > 0 ? MotionStatus::above_position_limit : MotionStatus::below_position_limit;
+    result.axis = unheld;
+    return result;
+  }
   for (int axis = 0; axis < m.axes(); ++axis) {
     if (targets[axis] < limits.min_position[axis]) result.status = MotionStatus::below_position_limit;
     if (targets[axis] > limits.max_position[axis]) result.status = MotionStatus::above_position_limit;

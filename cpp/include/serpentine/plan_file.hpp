@@ -39,6 +39,10 @@ inline constexpr int plan_format_version = 1;
 /// The largest end_tolerance_s a plan file may give: one control period is ~1 ms; more than this
 /// would blunt the executor's step-overrun detection (its step budget adds the tolerance).
 inline constexpr double max_end_tolerance_s = 0.1;
+/// The most steps a plan file may give: a millimetre step over the prototype's 1.5 m rail is
+/// ~1500 steps, a 0.01 mm step 150000. The reader grows its storage with the step lines it has
+/// read, so a short file that claims many steps costs what it holds, not what it claims.
+inline constexpr int max_plan_steps = 1000000;
 
 using CountMatrix = Eigen::Matrix<std::int64_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using StepAngles = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -84,6 +88,25 @@ struct PlanReadOptions {
   /// Recompute every step's targets from its arrangement and require them equal.
   bool verify_arrangements = true;
 };
+
+/// Text from a file as a message shows it: printable ASCII as is (a backslash doubled), every
+/// other byte as \xNN, cut after `limit` characters with "...", so that a damaged or binary
+/// file still gives a short message on one line.
+inline std::string excerpt(const std::string& text, std::size_t limit = 60) {
+  static constexpr char hex[] = "0123456789abcdef";
+  std::string out;
+  for (const char ch : text) {
+    if (out.size() >= limit) return out + "...";
+    const auto byte = static_cast<unsigned char>(ch);
+    if (byte == '\\')
+      out += "\\\\";
+    else if (byte >= 0x20 && byte < 0x7f)
+      out += ch;
+    else
+      out += {'\\', 'x', hex[byte >> 4], hex[byte & 15]};
+  }
+  return out;
+}
 
 namespace detail::plan_text {
 
@@ -182,7 +205,7 @@ class ValueParser {
     skip();
     if (!value(out, true, error)) return false;
     skip();
-    if (i_ != s_.size()) return fail(error, "unexpected '" + s_.substr(i_) + "' after the value");
+    if (i_ != s_.size()) return fail(error, "unexpected '" + excerpt(s_.substr(i_)) + "' after the value");
     return true;
   }
 
@@ -260,12 +283,12 @@ class ValueParser {
     double number = 0;
     const RealKind kind = toml_float_shape ? parse_real(word, number) : RealKind::invalid;
     if (kind == RealKind::invalid)
-      return fail(error, "expected a number, a string, true/false or an array, got '" + word + "'");
+      return fail(error, "expected a number, a string, true/false or an array, got '" + excerpt(word) + "'");
     if (kind == RealKind::non_finite) {
       std::string w = word;
       for (char& ch : w) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
       if (w.back() == 'y')
-        return fail(error, "expected a number, got '" + word + "'");  // TOML has no "infinity"
+        return fail(error, "expected a number, got '" + excerpt(word) + "'");  // TOML has no "infinity"
       number = w.find("nan") != std::string::npos
                    ? std::nan("")
                    : (w[0] == '-' ? -1.0 : 1.0) * std::numeric_limits<double>::infinity();
@@ -416,11 +439,11 @@ class Reader {
   bool format_line() {
     const std::vector<std::string> words = split(text_);
     if (words.empty() || words[0] != plan_format_name)
-      return fail(line_, "format", "expected 'serpentine-plan <version>', got '" + text_ + "'");
+      return fail(line_, "format", "expected 'serpentine-plan <version>', got '" + excerpt(text_) + "'");
     std::int64_t version = 0;
     if (words.size() != 2 || !parse_integer(words[1], version))
       return fail(line_, "version",
-                  "expected one whole version number after 'serpentine-plan', got '" + text_ + "'");
+                  "expected one whole version number after 'serpentine-plan', got '" + excerpt(text_) + "'");
     if (version != plan_format_version)
       return fail(
           line_, "version",
@@ -439,7 +462,7 @@ class Reader {
       const std::string short_key = key.substr(12);
       const int index = manipulator_key_index(short_key);
       if (index < 0)
-        return fail(line_, key,
+        return fail(line_, excerpt(key),
                     "unknown manipulator key (format version 1 knows the keys of the manipulator "
                     "description: [arm], [joints], [cables], [rail], [drives], [encoders])");
       if (key_line_[index] != 0)
@@ -472,7 +495,7 @@ class Reader {
       case Value::boolean:
         return v.whole ? "true" : "false";
       case Value::string:
-        return "\"" + v.text + "\"";
+        return "\"" + excerpt(v.text) + "\"";
       case Value::array:
         return "[...]";
     }
@@ -553,7 +576,7 @@ class Reader {
     };
     Manipulator& m = plan_.manipulator;
     std::int64_t n = 0;
-    if (!whole_of(sections, values_[sections], 1, 1000000, n, "")) return false;
+    if (!whole_of(sections, values_[sections], 1, max_sections, n, "")) return false;
     const int N = static_cast<int>(n);
     m = Manipulator::uniform(N, 1.0);
     const auto positive_into = [&](int key, double* out) {
@@ -601,7 +624,8 @@ class Reader {
     if (!positive_into(cable_lead, &m.cable_lead)(values_[cable_lead], 0, "")) return false;
     if (!positive_into(feed_lead, &m.feed_lead)(values_[feed_lead], 0, "")) return false;
     std::int64_t counts_per_rev = 0;
-    if (!whole_of(cpr, values_[cpr], 1, INT64_MAX, counts_per_rev, "")) return false;
+    if (!whole_of(cpr, values_[cpr], 1, static_cast<std::int64_t>(max_counts_per_rev), counts_per_rev, ""))
+      return false;
     m.counts_per_rev = static_cast<double>(counts_per_rev);
     const auto direction_into = [&](int key, int offset) {
       return [this, key, offset, &m](const Value& v, int k, const std::string& where) {
@@ -619,19 +643,23 @@ class Reader {
     const auto node_into = [&](int key, int offset) {
       return [this, key, offset, &m](const Value& v, int k, const std::string& where) {
         std::int64_t id = 0;
-        if (!whole_of(key, v, 1, INT32_MAX, id, where)) return false;
+        if (!whole_of(key, v, 1, largest_node_id, id, where)) return false;  // a plan is for drives
         m.node_id[offset + k] = static_cast<int>(id);
         return true;
       };
     };
     if (!per(cable_ids, 3 * N, false, "cable", node_into(cable_ids, 0))) return false;
     if (!node_into(feed_id, 3 * N)(values_[feed_id], 0, "")) return false;
-    for (int a = 0; a < m.axes(); ++a)
-      for (int b = 0; b < a; ++b)
-        if (m.node_id[a] == m.node_id[b])
-          return key_fail(feed_id,
-                          "node id " + std::to_string(m.node_id[a]) +
-                              " is used twice by cable_node_ids/feed_node_id: expected every node id once");
+    int user[largest_node_id + 1];
+    std::fill(std::begin(user), std::end(user), -1);
+    for (int a = 0; a < m.axes(); ++a) {
+      int& first = user[m.node_id[a]];
+      if (first >= 0)
+        return key_fail(feed_id,
+                        "node id " + std::to_string(m.node_id[a]) +
+                            " is used twice by cable_node_ids/feed_node_id: expected every node id once");
+      first = a;
+    }
     if (!positive_into(cable_v, &plan_.cable_max_velocity)(values_[cable_v], 0, "")) return false;
     if (!positive_into(cable_a, &plan_.cable_max_acceleration)(values_[cable_a], 0, "")) return false;
     if (!positive_into(feed_v, &plan_.feed_max_velocity)(values_[feed_v], 0, "")) return false;
@@ -642,22 +670,18 @@ class Reader {
       return key_fail(enc_order,
                       "expected a list of " + std::to_string(2 * N) + " entries (two per joint), got " +
                           (order.kind == Value::array ? std::to_string(order.items.size()) : shown(order)));
-    std::vector<std::string> seen;
+    std::vector<char> seen(static_cast<std::size_t>(2 * N), 0);  // per joint axis: linear
     for (int k = 0; k < 2 * N; ++k) {
       const Value& e = order.items[k];
-      const size_t dot = e.kind == Value::string ? e.text.find('.') : std::string::npos;
-      std::int64_t joint = 0;
-      const bool ok = dot != std::string::npos && all_digits(e.text, 0, dot) &&
-                      parse_integer(e.text.substr(0, dot), joint) && joint >= 1 && joint <= N &&
-                      (e.text.substr(dot + 1) == "yaw" || e.text.substr(dot + 1) == "pitch");
-      if (!ok)
+      int joint = 0, axis = 0;
+      if (e.kind != Value::string || !parse_encoder_entry(e.text, N, joint, axis))
         return key_fail(enc_order, "[" + std::to_string(k) + "] = " + shown(e) +
                                        ": expected 'J.yaw' or 'J.pitch' with J in 1.." + std::to_string(N));
-      const std::string canonical = std::to_string(joint) + "." + e.text.substr(dot + 1);
-      for (const std::string& s : seen)
-        if (s == canonical)
-          return key_fail(enc_order, canonical + ": expected every joint axis measured by one device");
-      seen.push_back(canonical);
+      char& taken = seen[static_cast<std::size_t>(2 * (joint - 1) + axis)];
+      if (taken)
+        return key_fail(enc_order, std::to_string(joint) + (axis == 0 ? ".yaw" : ".pitch") +
+                                       ": expected every joint axis measured by one device");
+      taken = 1;
     }
     if (!per(enc_zero, 2 * N, true, "encoder", [&](const Value& v, int, const std::string& where) {
           std::int64_t z;
@@ -752,7 +776,7 @@ class Reader {
       return fail(line_, key, std::string("expected '") + key + " = ...', got the end of the file");
     std::string got;
     if (!key_value(got, value) || got != key)
-      return fail(line_, key, std::string("expected '") + key + " = ...', got '" + text_ + "'");
+      return fail(line_, key, std::string("expected '") + key + " = ...', got '" + excerpt(text_) + "'");
     return true;
   }
 
@@ -766,7 +790,7 @@ class Reader {
     for (int a = 0; a < count; ++a)
       if (!parse_integer(words[a], out[a]))
         return fail(line_, std::string(key) + "[" + std::to_string(a) + "]",
-                    "expected a whole number, got '" + words[a] + "'");
+                    "expected a whole number, got '" + excerpt(words[a]) + "'");
     return true;
   }
 
@@ -785,7 +809,7 @@ class Reader {
     std::int64_t count = 0;
     if (!expect_key("axes", value)) return false;
     if (!parse_integer(value, count))
-      return fail(line_, "axes", "expected a whole number, got '" + value + "'");
+      return fail(line_, "axes", "expected a whole number, got '" + excerpt(value) + "'");
     if (count != axes)
       return fail(
           line_, "axes",
@@ -802,7 +826,7 @@ class Reader {
     next_line();
     if (!expect_key("units", value)) return false;
     if (split(value) != split(units_line))
-      return fail(line_, "units", "expected '" + std::string(units_line) + "', got '" + value + "'");
+      return fail(line_, "units", "expected '" + std::string(units_line) + "', got '" + excerpt(value) + "'");
     next_line();
     if (!expect_key("min_position", value) || !integers("min_position", value, axes, file) ||
         !derived("min_position", file, plan_.limits.min_position, "the joint limits"))
@@ -825,14 +849,17 @@ class Reader {
     double tolerance = 0;
     const RealKind kind = parse_real(value, tolerance);
     if (kind != RealKind::number || !(tolerance > 0) || !(tolerance <= max_end_tolerance_s))
-      return fail(line_, "end_tolerance_s", "expected a finite time > 0 s and <= 0.1 s, got '" + value + "'");
+      return fail(line_, "end_tolerance_s",
+                  "expected a finite time > 0 s and <= 0.1 s, got '" + excerpt(value) + "'");
     plan_.limits.end_tolerance = tolerance;
     const std::string invalid = validation_error(m, plan_.limits);
     if (!invalid.empty()) return fail(line_, "end_tolerance_s", invalid);
     next_line();
     if (!expect_key("steps", value)) return false;
-    if (!parse_integer(value, count) || count < 1 || count > 100000000)
-      return fail(line_, "steps", "expected a whole number of steps >= 1, got '" + value + "'");
+    if (!parse_integer(value, count) || count < 1 || count > max_plan_steps)
+      return fail(line_, "steps",
+                  "expected a whole number of steps, 1 .. " + std::to_string(max_plan_steps) + ", got '" +
+                      excerpt(value) + "'");
     steps_ = static_cast<int>(count);
     steps_line_ = line_;
     next_line();
@@ -845,7 +872,8 @@ class Reader {
     for (size_t c = 0; c < got.size(); ++c)
       if (got[c] != names_[c])
         return fail(line_, "columns",
-                    "column " + std::to_string(c + 1) + " is '" + got[c] + "', expected '" + names_[c] + "'");
+                    "column " + std::to_string(c + 1) + " is '" + excerpt(got[c]) + "', expected '" +
+                        names_[c] + "'");
     return true;
   }
 
@@ -853,13 +881,8 @@ class Reader {
 
   bool steps() {
     const Manipulator& m = plan_.manipulator;
-    const int axes = m.axes(), n = m.sections(), M = steps_;
-    plan_.duration.resize(M);
-    plan_.base.resize(M);
-    plan_.target.resize(M, axes);
-    plan_.velocity.resize(M, axes);
-    plan_.acceleration.resize(M, axes);
-    plan_.angles.resize(M, 2 * n);
+    const int axes = m.axes(), M = steps_;
+    int capacity = 0;
     MotionWorkspace ws(m);
     Counts targets(axes);
     int s = 0;
@@ -868,6 +891,7 @@ class Reader {
         return fail(line_, "step",
                     "more step lines than 'steps = " + std::to_string(M) + "' (line " +
                         std::to_string(steps_line_) + ")");
+      if (s == capacity) reserve(capacity = std::min(M, std::max(64, 2 * capacity)));
       if (!step_line(s, ws, targets)) return false;
       ++s;
     }
@@ -875,6 +899,17 @@ class Reader {
       return fail(steps_line_, "steps",
                   std::to_string(M) + " but the file has " + std::to_string(s) + " step lines");
     return true;
+  }
+
+  // Room for `steps` step rows, keeping the rows read (storage grows with the lines read).
+  void reserve(int steps) {
+    const int axes = plan_.manipulator.axes(), n = plan_.manipulator.sections();
+    plan_.duration.conservativeResize(steps);
+    plan_.base.conservativeResize(steps);
+    plan_.target.conservativeResize(steps, axes);
+    plan_.velocity.conservativeResize(steps, axes);
+    plan_.acceleration.conservativeResize(steps, axes);
+    plan_.angles.conservativeResize(steps, 2 * n);
   }
 
   bool step_line(int s, MotionWorkspace& ws, Counts& targets) {
@@ -889,14 +924,14 @@ class Reader {
     size_t c = 0;
     const auto whole = [&](std::int64_t& out) {
       if (parse_integer(words[c], out)) return true;
-      return fail(line_, names_[c], "expected a whole number, got '" + words[c] + "'");
+      return fail(line_, names_[c], "expected a whole number, got '" + excerpt(words[c]) + "'");
     };
     const auto real = [&](double& out) {
       const RealKind kind = parse_real(words[c], out);
       if (kind == RealKind::number) return true;
       return fail(line_, names_[c],
-                  kind == RealKind::non_finite ? "expected a finite number, got '" + words[c] + "'"
-                                               : "expected a number, got '" + words[c] + "'");
+                  kind == RealKind::non_finite ? "expected a finite number, got '" + excerpt(words[c]) + "'"
+                                               : "expected a number, got '" + excerpt(words[c]) + "'");
     };
     std::int64_t index = 0;
     if (!whole(index)) return false;

@@ -40,8 +40,9 @@ backwards to the start.
                     SOCK_SEQPACKET) end carrying 16-byte struct can_frame records
   --dry-run OUT     no bus: simulated drives in this process, simulated time; every frame sent
                     is written to OUT in candump log format
-  --history FILE    the SQLite history (created if missing; `run` refuses one that holds steps
-                    beyond the start: retract it first). One process at a time per file. With
+  --history FILE    the SQLite history (`run` creates it if missing, `retract` requires it; `run`
+                    refuses one that holds steps beyond the start: retract it first; both refuse
+                    a damaged one, checked before moving). One process at a time per file. With
                     --dry-run it is marked dry_run=1 and holds simulated steps: a dry run refuses
                     a history of the arm's steps, and a run or retract on a bus refuses a dry
                     run's history
@@ -423,16 +424,17 @@ int command_run(const Options& o) {
     if (!recorded.empty() && recorded.back() > 0) {
       say("history '%s' holds steps %d..%d of plan %s (sha256 %.12s): the arm is not at a start; "
           "retract it first (serpentine-can retract --history %s --bus ...) or use another history file",
-          o.history.c_str(), recorded.front(), recorded.back(), history->meta("plan_path").c_str(),
-          history->meta("plan_sha256").c_str(), o.history.c_str());
+          o.history.c_str(), recorded.front(), recorded.back(),
+          excerpt(history->meta("plan_path"), 60).c_str(), excerpt(history->meta("plan_sha256"), 60).c_str(),
+          o.history.c_str());
       return exit_code::error;
     }
     const std::string sha = sha256_hex(text);
     const bool at_start = !recorded.empty();  // step 0 only
     if (at_start && history->meta("plan_sha256") != sha) {
       say("history '%s' holds the start of another plan (%s, sha256 %.12s): use another history file for %s",
-          o.history.c_str(), history->meta("plan_path").c_str(), history->meta("plan_sha256").c_str(),
-          o.plan.c_str());
+          o.history.c_str(), excerpt(history->meta("plan_path"), 60).c_str(),
+          excerpt(history->meta("plan_sha256"), 60).c_str(), o.plan.c_str());
       return exit_code::error;
     }
     if (!history->begin_run(plan, o.plan, text, sha, at_start, !o.dry_run.empty(), error)) {
@@ -457,7 +459,7 @@ int command_run(const Options& o) {
 
 int command_retract(const Options& o) {
   std::string error;
-  std::unique_ptr<History> history = History::open(o.history, error);
+  std::unique_ptr<History> history = History::open(o.history, error, /*create=*/false);
   if (!history) {
     say("%s", error.c_str());
     return exit_code::error;
@@ -496,7 +498,7 @@ int command_retract(const Options& o) {
     return exit_code::error;
   }
   say("retract: the history holds steps %d..%d (%zu rows) of %s", rows.front().step, rows.back().step,
-      rows.size(), history->meta("plan_path").c_str());
+      rows.size(), excerpt(history->meta("plan_path"), 60).c_str());
   ControllerConfig config = controller_config(o);
   config.approach_start = true;  // to the last recorded step, from the segment it stopped on:
   RetractEnvelope envelope(plan, rows.back().step, std::max(config.start_window, config.target_window));

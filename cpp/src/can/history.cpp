@@ -59,14 +59,16 @@ double unix_now() {
 
 }  // namespace
 
-std::unique_ptr<History> History::open(const std::string& path, std::string& error) {
+std::unique_ptr<History> History::open(const std::string& path, std::string& error, bool create) {
   std::unique_ptr<History> h(new History);
   h->path_ = path;
   // Opened before SQLite's connection and closed after it (closing any descriptor of the file
   // would drop the process's fcntl locks, SQLite's included).
-  h->lock_fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  h->lock_fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC | (create ? O_CREAT : 0), 0644);
   if (h->lock_fd_ < 0) {
-    error = "cannot open the history '" + path + "': " + std::strerror(errno);
+    error = errno == ENOENT && !create
+                ? "history '" + path + "' does not exist (nothing was recorded there, so nothing to retract)"
+                : "cannot open the history '" + path + "': " + std::strerror(errno);
     return nullptr;
   }
   if (flock(h->lock_fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -78,12 +80,14 @@ std::unique_ptr<History> History::open(const std::string& path, std::string& err
     return nullptr;
   }
   if (sqlite3_open_v2(path.c_str(), &h->db_,
-                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      SQLITE_OPEN_READWRITE | (create ? SQLITE_OPEN_CREATE : 0) | SQLITE_OPEN_FULLMUTEX,
                       nullptr) != SQLITE_OK) {
     error = "cannot open the history '" + path + "': " + (h->db_ ? sqlite3_errmsg(h->db_) : "out of memory");
     return nullptr;
   }
   sqlite3_busy_timeout(h->db_, 2000);
+  // A damaged page must be found now, before anything moves, not when a step cannot be recorded.
+  if (!h->intact(error)) return nullptr;
   if (!h->exec("PRAGMA journal_mode=WAL", error) || !h->exec("PRAGMA synchronous=FULL", error) ||
       !h->exec(schema_sql, error))
     return nullptr;
@@ -94,13 +98,13 @@ std::unique_ptr<History> History::open(const std::string& path, std::string& err
   }
   const std::string schema = h->meta("schema");
   if (!schema.empty() && schema != history_schema_name) {
-    error = "history '" + path + "' is not a serpentine history (meta schema = '" + schema + "')";
+    error = "history '" + path + "' is not a serpentine history (meta schema = '" + excerpt(schema) + "')";
     return nullptr;
   }
   const std::string version = h->meta("schema_version");
   if (!version.empty() && version != std::to_string(history_schema_version)) {
-    error = "history '" + path + "' has schema version " + version + "; this program writes version " +
-            std::to_string(history_schema_version);
+    error = "history '" + path + "' has schema version " + excerpt(version) +
+            "; this program writes version " + std::to_string(history_schema_version);
     return nullptr;
   }
   if (!h->prepare_all(error)) return nullptr;
@@ -113,6 +117,24 @@ History::~History() {
     sqlite3_finalize(s);
   if (db_) sqlite3_close(db_);
   if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
+
+bool History::intact(std::string& error) {
+  sqlite3_stmt* s = nullptr;
+  std::string problems;
+  int rc = sqlite3_prepare_v2(db_, "PRAGMA quick_check(3)", -1, &s, nullptr);
+  while (rc == SQLITE_OK && (rc = sqlite3_step(s)) == SQLITE_ROW) {
+    const unsigned char* text = sqlite3_column_text(s, 0);
+    const std::string line = text ? reinterpret_cast<const char*>(text) : "";
+    if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
+    rc = SQLITE_OK;
+  }
+  const std::string why = rc == SQLITE_DONE || rc == SQLITE_OK ? problems : sqlite3_errmsg(db_);
+  sqlite3_finalize(s);
+  if (why.empty()) return true;
+  error = "history '" + path_ + "' is damaged (SQLite quick_check: " + excerpt(why, 160) +
+          "): refusing to use it; keep it for inspection and use another history file";
+  return false;
 }
 
 bool History::exec(const char* sql, std::string& error) {

@@ -32,6 +32,9 @@
 // plan; the start of the same plan is kept until the new run reaches it again. `retract`
 // requires the rows to be steps 0, 1, ..., m with none missing.
 //
+// A damaged file (a corrupted page) is refused when opened, before anything moves: `open` runs
+// PRAGMA quick_check. Text from the file shown in messages is escaped and cut (excerpt()).
+//
 // One process at a time: `open` takes an exclusive flock(2) on the database file for as long as
 // the History lives (flock and SQLite's own fcntl locks do not interact), so a second run or
 // retract on the same file is refused at once.
@@ -60,10 +63,12 @@ struct HistoryRow {
 
 class History {
  public:
-  /// Opens (creating if needed) the database, takes the exclusive lock, sets WAL and
-  /// synchronous=FULL, creates the schema. Null with `error` set on failure, when another
-  /// process holds the lock, or when the file is another program's database.
-  static std::unique_ptr<History> open(const std::string& path, std::string& error);
+  /// Opens the database (creating it if needed when `create`; `retract` does not), takes the
+  /// exclusive lock, checks it is intact (PRAGMA quick_check), sets WAL and synchronous=FULL,
+  /// creates the schema. Null with `error` set on failure, when the file is missing and not to
+  /// be created, when another process holds the lock, when the file is damaged, or when it is
+  /// another program's database.
+  static std::unique_ptr<History> open(const std::string& path, std::string& error, bool create = true);
   ~History();
   History(const History&) = delete;
   History& operator=(const History&) = delete;
@@ -105,6 +110,7 @@ class History {
  private:
   History() = default;
   bool exec(const char* sql, std::string& error);
+  bool intact(std::string& error);
   bool prepare_all(std::string& error);
   bool run(sqlite3_stmt* statement) noexcept;
 

@@ -58,11 +58,18 @@ void bind_cables(py::module_& m) {
         const int n = model.sections();
         require_shape("displacements", dl, {n, 3});
         Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1> counts(model.axes());
-        axis_counts(model, Eigen::Map<const CableMatrix>(dl.data(), n, 3), base, counts);
+        const Eigen::Map<const CableMatrix> d(dl.data(), n, 3);
+        const int unheld = axis_counts(model, d, base, counts);
+        if (unheld >= 0)
+          throw py::value_error(drive_position_error(
+              model, unheld,
+              unheld == model.feed_axis() ? base
+                                          : d(unheld / cables_per_section, unheld % cables_per_section)));
         return counts;
       },
       py::arg("model"), py::arg("displacements"), py::arg("base"),
-      "Absolute targets in counts of every axis: 3N cables, then the feed.");
+      "Absolute targets in counts of every axis: 3N cables, then the feed. Raises ValueError naming the\n"
+      "axis whose count is outside the drive's 32-bit range.");
 
   m.def(
       "counts_per_mm",

@@ -3,12 +3,27 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <string>
+
 #include "arrays.hpp"
 #include "serpentine/manipulator.hpp"
 
 namespace serpentine::python {
 
 void bind_manipulator(py::module_& m) {
+  m.attr("MAX_SECTIONS") = max_sections;
+  m.attr("LARGEST_NODE_ID") = largest_node_id;
+  m.attr("MAX_COUNTS_PER_REV") = static_cast<std::int64_t>(max_counts_per_rev);
+  m.def(
+      "encoder_entry",
+      [](const std::string& text, int sections) -> py::object {
+        int joint = 0, axis = 0;
+        if (!parse_encoder_entry(text, sections, joint, axis)) return py::none();
+        return py::make_tuple(joint, axis == 0 ? "yaw" : "pitch");
+      },
+      py::arg("text"), py::arg("sections"),
+      "(joint, 'yaw' | 'pitch') of an encoder order entry \"J.yaw\" / \"J.pitch\" (J in 1..sections, digits\n"
+      "only), or None: the rule of the description file and of the plan file.");
   py::class_<Manipulator>(m, "Model", "Immutable manipulator model of the C++ core (lengths mm, angles rad).")
       .def(py::init([](const Eigen::VectorXd& lengths, const Angles& angle_limits, double total_bend_limit,
                        double cable_radius, double disc_offset, const Eigen::VectorXd& cable_phase,

@@ -71,9 +71,37 @@ py::dict plan_dict(const Plan& plan) {
   return out;
 }
 
+// A manipulator value of a plan file as a Python object (strings decoded with surrogateescape,
+// so that any bytes the reader accepted come through).
+py::object value_object(const detail::plan_text::Value& v) {
+  using Value = detail::plan_text::Value;
+  switch (v.kind) {
+    case Value::integer:
+      return py::int_(v.whole);
+    case Value::real:
+      return py::float_(v.number);
+    case Value::boolean:
+      return py::bool_(v.whole != 0);
+    case Value::string:
+      return py::reinterpret_steal<py::object>(
+          PyUnicode_DecodeUTF8(v.text.data(), static_cast<py::ssize_t>(v.text.size()), "surrogateescape"));
+    case Value::array:
+      break;
+  }
+  py::list items;
+  for (const Value& item : v.items) items.append(value_object(item));
+  return std::move(items);
+}
+
 }  // namespace
 
 void bind_motion(py::module_& m) {
+  m.attr("MAX_PLAN_STEPS") = max_plan_steps;
+  m.def(
+      "excerpt", [](const py::bytes& text, std::size_t limit) { return excerpt(text, limit); },
+      py::arg("text"), py::arg("limit") = 60,
+      "Text from a file as a message shows it: printable ASCII as is (a backslash doubled), other bytes\n"
+      "as \\xNN, cut after `limit` characters with '...'.");
   m.def(
       "plan_manipulator_keys",
       [] {
@@ -136,7 +164,14 @@ void bind_motion(py::module_& m) {
           Eigen::Map<const Angles> q(angles.data() + t * n * 2, n, 2);
           Eigen::Map<Counts> counts(out.mutable_data() + t * axes, axes);
           cable_displacements(model, q, dl);
-          axis_counts(model, dl, base.data()[t], counts);
+          const int unheld = axis_counts(model, dl, base.data()[t], counts);
+          if (unheld >= 0)
+            throw py::value_error(
+                "arrangement " + std::to_string(t) + ": " +
+                drive_position_error(model, unheld,
+                                     unheld == model.feed_axis()
+                                         ? base.data()[t]
+                                         : dl(unheld / cables_per_section, unheld % cables_per_section)));
         }
         return out;
       },
@@ -251,6 +286,19 @@ void bind_motion(py::module_& m) {
       },
       py::arg("text"), py::arg("verify_arrangements") = true, py::arg("expected") = nullptr,
       "The C++ plan reader: (None, plan dict) or ((line, field, message), None).");
+
+  m.def(
+      "plan_manipulator_value",
+      [](const py::bytes& text) {
+        const std::string s = text;
+        detail::plan_text::Value value;
+        std::string why;
+        if (!detail::plan_text::ValueParser(s).parse(value, why)) throw py::value_error(why);
+        return value_object(value);
+      },
+      py::arg("text"),
+      "A manipulator value of a plan file (the reader's TOML subset) as int, float, bool, str or list;\n"
+      "raises ValueError saying why it is none.");
 
   m.def(
       "rewrite_plan_text",

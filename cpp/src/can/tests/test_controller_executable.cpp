@@ -250,6 +250,38 @@ TEST(History, OneProcessAtATimeAndDryRunsMarked) {
   EXPECT_EQ(again->meta("dry_run"), "0");
 }
 
+TEST(History, RetractDoesNotCreateAMissingHistory) {
+  const std::string path = temp_path("missing.sqlite");
+  std::string error;
+  EXPECT_FALSE(History::open(path, error, /*create=*/false));
+  EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+  EXPECT_NE(access(path.c_str(), F_OK), 0) << "the history was created";
+}
+
+TEST(History, ADamagedFileIsRefusedWhenOpenedBeforeAnythingMoves) {
+  const Plan plan = make_plan(40);
+  const std::string path = temp_path("damaged.sqlite");
+  std::string error;
+  {
+    std::unique_ptr<History> h = History::open(path, error);
+    ASSERT_TRUE(h) << error;
+    ASSERT_TRUE(h->begin_run(plan, "p", "t", sha256_hex("t"), false, error)) << error;
+    for (int s = 0; s < plan.steps(); ++s) ASSERT_TRUE(h->insert_step(plan, s, 0, 0)) << h->last_error();
+  }  // closed: the WAL is checkpointed into the file
+  std::FILE* f = std::fopen(path.c_str(), "r+b");
+  ASSERT_TRUE(f);
+  std::fseek(f, 0, SEEK_END);
+  const long pages = std::ftell(f) / 4096;
+  ASSERT_GE(pages, 4);
+  std::fseek(f, 4096 * (pages / 2), SEEK_SET);  // a page in the middle: step rows
+  const std::string garbage(4096, '\x5a');
+  ASSERT_EQ(std::fwrite(garbage.data(), 1, garbage.size(), f), garbage.size());
+  std::fclose(f);
+  EXPECT_FALSE(History::open(path, error, false));
+  EXPECT_NE(error.find("is damaged (SQLite quick_check: "), std::string::npos) << error;
+  EXPECT_LT(error.size(), 400u) << error;
+}
+
 TEST(Retract, LegsGoBackRowByRowAndDeleteWhatTheyLeave) {
   const Plan plan = make_plan(5);
   std::vector<HistoryRow> rows;
