@@ -434,6 +434,49 @@ def test_a_second_process_on_the_same_history_is_refused_at_once(helix, tmp_path
     assert took < 1.0
 
 
+def test_the_python_history_and_the_executable_lock_each_other_out(helix, tmp_path):
+    from serpentine import can as scan
+
+    path, _ = helix
+    history = tmp_path / "h.sqlite"
+    refused = []
+
+    def on_line(line, host):
+        if "step 1 completed" in line and not refused:
+            try:
+                scan.History(history).close()
+                refused.append("python opened a history serpentine-can holds")
+            except scan.HistoryError as exc:
+                refused.append(str(exc))
+
+    code, stderr, _ = host_on_sim(path, tmp_path, ["run", str(path)], history, on_line=on_line)
+    assert code == 0, stderr
+    assert len(refused) == 1 and "is in use by another process" in refused[0], refused
+    retract = [CAN, "retract", "--dry-run", str(tmp_path / "back.log"), "--history", str(history)]
+    with scan.History(history):  # and the other way round
+        result = subprocess.run(retract, capture_output=True, text=True)
+    assert result.returncode == 1 and "is in use by another process" in result.stderr, result.stderr
+
+
+def test_retract_refuses_a_missing_or_damaged_history_before_moving(helix, tmp_path):
+    path, _ = helix
+    missing = tmp_path / "missing.sqlite"
+    retract = [CAN, "retract", "--dry-run", str(tmp_path / "back.log"), "--history"]
+    result = subprocess.run([*retract, str(missing)], capture_output=True, text=True)
+    assert result.returncode == 1 and "does not exist" in result.stderr, result.stderr
+    assert not missing.exists()
+    history = tmp_path / "h.sqlite"
+    dry = [CAN, "run", str(path), "--dry-run", str(tmp_path / "dry.log"), "--history", str(history)]
+    assert subprocess.run(dry, capture_output=True).returncode == 0
+    size = history.stat().st_size
+    with history.open("r+b") as f:
+        f.seek(4096 * (size // 4096 // 2))
+        f.write(b"\x5a" * 4096)
+    result = subprocess.run([*retract, str(history)], capture_output=True, text=True)
+    assert result.returncode == 1 and "is damaged (SQLite quick_check: " in result.stderr, result.stderr
+    assert "retract: the history holds" not in result.stderr  # refused before anything moved
+
+
 def test_a_closed_stderr_pipe_does_not_kill_the_run(helix, tmp_path):
     path, plan = helix
     a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)

@@ -74,7 +74,7 @@ class Manipulator:
     Parameters
     ----------
     sections : int
-        Number of sections N (>= 1).
+        Number of sections N, 1 .. 10000 (``_core.MAX_SECTIONS``).
     length : float or sequence of float
         Section lengths L_j, mm.
     yaw_limit, pitch_limit : float or sequence of float
@@ -90,13 +90,15 @@ class Manipulator:
     cable_lead, feed_lead : float
         Ball screw leads, mm per revolution.
     counts_per_rev : int
-        Motor position counts per revolution.
+        Motor position counts per revolution, 1 .. 2^32 - 1.
     cable_direction : int or sequence of int
         +1 or -1 per cable axis (3N, section-major): the sign from length change to counts.
     feed_direction : int
         +1 or -1 for the feed axis.
     cable_node_ids : sequence of int, optional
-        CANopen node id of every cable drive; default 3(k-1)+i+1 for cable i of section k.
+        CANopen node id of every cable drive, 1..127, each used once; default 3(k-1)+i+1 for
+        cable i of section k. (An arm of more than 42 sections, more axes than one CAN bus can
+        address, is for planning only: its ids may run to 3N+1, and plan files refuse it.)
     feed_node_id : int, optional
         Node id of the feed drive; default 3N+1.
     cable_max_velocity, cable_max_acceleration : float
@@ -146,7 +148,7 @@ class Manipulator:
         encoder_period: float = 0.05,
         spi_frequency: float = 1.0e6,
     ):
-        n = _integer("sections", sections, 1, None)
+        n = _integer("sections", sections, 1, _core.MAX_SECTIONS)
         put = object.__setattr__
         put(self, "sections", n)
         put(self, "length", _per("length", length, n, _positive))
@@ -168,24 +170,26 @@ class Manipulator:
         put(self, "base_height", _finite("base_height", base_height))
         put(self, "cable_lead", _positive("cable_lead", cable_lead))
         put(self, "feed_lead", _positive("feed_lead", feed_lead))
-        put(self, "counts_per_rev", _integer("counts_per_rev", counts_per_rev, 1, None))
+        put(self, "counts_per_rev", _integer("counts_per_rev", counts_per_rev, 1, _core.MAX_COUNTS_PER_REV))
         put(self, "cable_direction", _per("cable_direction", cable_direction, 3 * n, _direction, dtype=int))
         put(self, "feed_direction", _direction("feed_direction", feed_direction))
         if cable_node_ids is None:
             cable_node_ids = list(range(1, 3 * n + 1))
+        # CANopen ids 1..127; an arm with more axes than one bus addresses numbers them 1..3N+1.
+        node_id = _integer_in(1, max(_core.LARGEST_NODE_ID, 3 * n + 1))
         put(
             self,
             "cable_node_ids",
-            _per("cable_node_ids", cable_node_ids, 3 * n, _node_id, dtype=int, scalar_ok=False),
+            _per("cable_node_ids", cable_node_ids, 3 * n, node_id, dtype=int, scalar_ok=False),
         )
         put(
             self,
             "feed_node_id",
-            _node_id("feed_node_id", 3 * n + 1 if feed_node_id is None else feed_node_id),
+            node_id("feed_node_id", 3 * n + 1 if feed_node_id is None else feed_node_id),
         )
         ids = list(self.cable_node_ids) + [self.feed_node_id]
-        if len(set(ids)) != len(ids):
-            dup = next(i for i in ids if ids.count(i) > 1)
+        dup = _first_repeat(ids)
+        if dup is not None:
             raise ManipulatorError("cable_node_ids/feed_node_id", dup, "every node id used once")
         for name, value in (
             ("cable_max_velocity", cable_max_velocity),
@@ -270,12 +274,16 @@ class Manipulator:
         try:
             return cls(**{name: _from_file(name, value) for name, value in kwargs.items()})
         except ManipulatorError as exc:
-            key = _TOML_KEYS.get(exc.field)
+            name, bracket, index = exc.field.partition("[")
+            key = _TOML_KEYS.get(name)
             if key is None:
-                raise ManipulatorError(f"{source}: {exc.field}", exc.value, exc.allowed) from None
+                raise ManipulatorError(f"{source}: {exc.field}", _short(exc.value), exc.allowed) from None
+            value = kwargs.get(name, exc.value)  # in the file's units
+            if bracket and index[:-1].isdigit() and isinstance(value, list):
+                value = value[int(index[:-1])] if int(index[:-1]) < len(value) else exc.value
             raise ManipulatorError(
-                f"{source}: [{key.section}] {key.key}",
-                kwargs.get(exc.field, exc.value),
+                f"{source}: [{key.section}] {key.key}{bracket}{index}",
+                _short(value),
                 _allowed_in_file_units(exc.allowed, key.scale),
             ) from None
 
@@ -382,7 +390,10 @@ def _from_keywords(keywords: dict) -> Manipulator:
 def _number(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ManipulatorError(name, value, "a number")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an integer beyond the range of a double
+        raise ManipulatorError(name, _short(value), "a finite number") from None
 
 
 def _finite(name: str, value) -> float:
@@ -419,16 +430,12 @@ def _integer(name: str, value, lo: int | None, hi: int | None) -> int:
         bounds = (
             f"{lo} <= value" + (f" <= {hi}" if hi is not None else "") if lo is not None else f"value <= {hi}"
         )
-        raise ManipulatorError(name, value, f"a whole number, {bounds}")
+        raise ManipulatorError(name, _short(value), f"a whole number, {bounds}")
     return int(value)
 
 
 def _integer_in(lo: int, hi: int):
     return lambda name, value: _integer(name, value, lo, hi)
-
-
-def _node_id(name: str, value) -> int:
-    return _integer(name, value, 1, None)
 
 
 def _direction(name: str, value) -> int:
@@ -445,13 +452,13 @@ def _per(name: str, value, count: int, check, *, dtype=float, scalar_ok: bool = 
         )
         if len(values) != count:
             raise ManipulatorError(
-                name, value, f"{count} values (one per {_unit_of(name)}), got {len(values)}"
+                name, _short(value), f"{count} values (one per {_unit_of(name)}), got {len(values)}"
             )
         clean = [check(f"{name}[{i}]", v) for i, v in enumerate(values)]
     elif scalar_ok:
         clean = [check(name, value)] * count
     else:
-        raise ManipulatorError(name, value, f"a list of {count} values")
+        raise ManipulatorError(name, _short(value), f"a list of {count} values")
     array = np.array(clean, dtype=dtype)
     array.flags.writeable = False
     return array
@@ -488,30 +495,53 @@ def _encoder_order(order, n: int) -> tuple[tuple[int, str], ...]:
     if not isinstance(order, (list, tuple)) or len(order) != 2 * n:
         count = len(order) if isinstance(order, (list, tuple)) else type(order).__name__
         raise ManipulatorError(
-            "encoder_order", order, f"a list of {2 * n} entries (two per joint), got {count}"
+            "encoder_order", _short(order), f"a list of {2 * n} entries (two per joint), got {count}"
         )
     out = []
     for i, entry in enumerate(order):
-        if isinstance(entry, str):
-            joint, _, axis = entry.partition(".")
-            try:
-                joint = int(joint)
-            except ValueError:
-                joint = None
+        if isinstance(entry, str):  # the file's form: the C++ rule, so that both readers agree
+            parsed = _core.encoder_entry(entry, n)
         else:
             try:
                 joint, axis = entry
             except (TypeError, ValueError):
                 joint, axis = None, None
-        if not isinstance(joint, int) or not 1 <= joint <= n or axis not in AXES:
-            raise ManipulatorError(f"encoder_order[{i}]", entry, f"'J.yaw' or 'J.pitch' with J in 1..{n}")
-        out.append((joint, axis))
-    if len(set(out)) != len(out):
-        dup = next(e for e in out if out.count(e) > 1)
+            ok = isinstance(joint, (int, np.integer)) and not isinstance(joint, bool)
+            parsed = (int(joint), axis) if ok and 1 <= joint <= n and axis in AXES else None
+        if parsed is None:
+            raise ManipulatorError(
+                f"encoder_order[{i}]", _short(entry), f"'J.yaw' or 'J.pitch' with J in 1..{n}"
+            )
+        out.append(parsed)
+    dup = _first_repeat(out)
+    if dup is not None:
         raise ManipulatorError(
             "encoder_order", f"{dup[0]}.{dup[1]}", "every joint axis measured by one device"
         )
     return tuple(out)
+
+
+def _first_repeat(items):
+    """The first item seen twice, or None (linear)."""
+    seen = set()
+    for item in items:
+        if item in seen:
+            return item
+        seen.add(item)
+    return None
+
+
+def _short(value):
+    """A value as an error message shows it: very long ones (a huge integer, a long string) cut."""
+    text = repr(value)
+    return value if len(text) <= 60 else _Cut(text[:57] + "...")
+
+
+class _Cut(str):
+    """Text shown as is (no quotes) in place of a value too long to show."""
+
+    def __repr__(self) -> str:
+        return str(self)
 
 
 def _from_file(name: str, value):
@@ -520,8 +550,18 @@ def _from_file(name: str, value):
     if scale == 1.0:
         return value
     if isinstance(value, list):
-        return [v * scale if _is_number(v) else v for v in value]
-    return value * scale if _is_number(value) else value
+        return [_scaled(v, scale) for v in value]
+    return _scaled(value, scale)
+
+
+def _scaled(value, scale: float):
+    # An integer beyond a double stays as it is: the checks refuse it by name.
+    if not _is_number(value):
+        return value
+    try:
+        return value * scale
+    except OverflowError:
+        return value
 
 
 def _in_file_units(value, scale: float):

@@ -14,16 +14,25 @@ starts, so that after a crash the database holds the steps completed and nothing
     step_axes(step, axis, node_id, target, velocity, acceleration)    PRIMARY KEY (step, axis)
     step_joints(step, joint, alpha_rad, theta_rad)                    PRIMARY KEY (step, joint)
     events(id, time_unix_s, kind, step, detail)                       informational
+
+As the executable does, a History takes an exclusive ``flock(2)`` on the file for as long as it
+is open (so the executable, another process or another History refuses it while it is held),
+and refuses a damaged file (``PRAGMA quick_check``) before anything is written or moves.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
+import os
 import sqlite3
 import time
 from dataclasses import dataclass
 
 import numpy as np
+
+from .. import _core
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "HistoryError", "HistoryRow", "History"]
 
@@ -81,21 +90,53 @@ class HistoryRow:
     targets: np.ndarray
 
 
-class History:
-    """A history database, opened (and created if needed) with WAL and ``synchronous=FULL``.
+def _shown(text: str) -> str:
+    """Text from the file as a message shows it: escaped and cut (the executable's excerpt)."""
+    return _core.excerpt(str(text).encode("utf-8", errors="surrogateescape"))
 
-    Raises :class:`HistoryError` when the file cannot be opened or belongs to another schema or
+
+class History:
+    """A history database, opened (and created if needed, unless ``create`` is false) with WAL
+    and ``synchronous=FULL``, under the executable's exclusive lock.
+
+    Raises :class:`HistoryError` when the file cannot be opened, is missing and not to be
+    created, is held by another process or History, is damaged, or belongs to another schema or
     version. The connection may be handed to one other thread (the runner's writer thread) as
     long as only one uses it at a time."""
 
-    def __init__(self, path):
+    def __init__(self, path, *, create: bool = True):
         self.path = str(path)
+        self._db = None
+        # Taken before SQLite opens the file and released after it closes it (closing any
+        # descriptor of the file drops the process's fcntl locks, SQLite's included).
+        try:
+            self._lock = os.open(self.path, os.O_RDWR | os.O_CLOEXEC | (os.O_CREAT if create else 0), 0o644)
+        except FileNotFoundError:
+            raise HistoryError(f"history '{self.path}' does not exist (nothing was recorded there)") from None
+        except OSError as exc:
+            raise HistoryError(f"cannot open the history '{self.path}': {exc.strerror}") from None
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            os.close(self._lock)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                raise HistoryError(
+                    f"history '{self.path}' is in use by another process (a run or retract on it is "
+                    "still going): refusing to share it"
+                ) from None
+            raise HistoryError(f"history '{self.path}': cannot lock it: {exc.strerror}") from None
         try:
             self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=2.0)
+        except sqlite3.Error as exc:
+            self.close()
+            raise HistoryError(f"cannot open the history '{self.path}': {exc}") from None
+        self._check_intact()
+        try:
             mode = self._db.execute("PRAGMA journal_mode=WAL").fetchone()[0]
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.executescript(_SCHEMA_SQL)
         except sqlite3.Error as exc:
+            self.close()
             raise HistoryError(f"cannot open the history '{self.path}': {exc}") from None
         if str(mode).lower() != "wal":
             self.close()
@@ -104,14 +145,28 @@ class History:
         if schema and schema != SCHEMA:
             self.close()
             raise HistoryError(
-                f"history '{self.path}' is not a serpentine history (meta schema = '{schema}')"
+                f"history '{self.path}' is not a serpentine history (meta schema = '{_shown(schema)}')"
             )
         version = self.meta("schema_version")
         if version and version != str(SCHEMA_VERSION):
             self.close()
             raise HistoryError(
-                f"history '{self.path}' has schema version {version}; "
+                f"history '{self.path}' has schema version {_shown(version)}; "
                 f"this program writes version {SCHEMA_VERSION}"
+            )
+
+    def _check_intact(self) -> None:
+        """A damaged page is found now, before anything moves, not when a step cannot be recorded."""
+        try:
+            problems = [r[0] for r in self._db.execute("PRAGMA quick_check(3)") if r[0] != "ok"]
+        except sqlite3.DatabaseError as exc:
+            problems = [str(exc)]
+        if problems:
+            self.close()
+            raise HistoryError(
+                f"history '{self.path}' is damaged (SQLite quick_check: "
+                f"{_core.excerpt('; '.join(problems).encode(), 160)}): refusing to use it; keep it for "
+                "inspection and use another history file"
             )
 
     # -- reading -----------------------------------------------------------------------------------
@@ -252,7 +307,12 @@ class History:
             raise HistoryError(f"history '{self.path}': {exc}") from None
 
     def close(self) -> None:
-        self._db.close()
+        if self._db is not None:
+            self._db.close()
+            self._db = None
+        if self._lock >= 0:
+            os.close(self._lock)  # releases the flock
+            self._lock = -1
 
     def __enter__(self) -> History:
         return self
