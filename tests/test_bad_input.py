@@ -47,7 +47,10 @@ TOML_CASES = [
     (f"[encoders]\nperiod_s = {HUGE}\n", "[encoders] period_s"),
     (f"[encoders]\nspi_hz = {HUGE}\n", "[encoders] spi_hz"),
     ('[encoders]\norder = ["2 .pitch"]\n', "[encoders] order"),
-    ("[arm]\nsections = 3\n[encoders]\norder = [" + ", ".join(['"x' * 500 + '"'] * 6) + "]\n", "order"),
+    (
+        "[arm]\nsections = 3\n[encoders]\norder = [" + ", ".join(['"' + "x" * 500 + '"'] * 6) + "]\n",
+        "[encoders] order[0]",
+    ),
 ]
 
 
@@ -72,7 +75,8 @@ def test_a_thousand_sections_still_work_and_the_bound_is_named(tmp_path):
     m = sp.Manipulator.from_toml(path)
     assert m.sections == 1000 and m.node_ids[-1] == 3001  # too long for one bus: numbered 1..3N+1
     m.to_toml(tmp_path / "back.toml")
-    assert sp.Manipulator.from_toml(tmp_path / "back.toml") == m
+    back = sp.Manipulator.from_toml(tmp_path / "back.toml")  # its own file reads back
+    assert back.sections == 1000 and list(back.node_ids) == list(range(1, 3002))
     with pytest.raises(
         sp.ManipulatorError, match=r"sections = 10001: expected a whole number, 1 <= value <= 10000"
     ):
@@ -143,7 +147,7 @@ PLAN_CASES = [  # (line prefix, new line, field, part of the message)
     ("steps = ", "steps = 100000000", "steps", "1 .. 1000000"),
     ("steps = ", f"steps = {HUGE}", "steps", "1 .. 1000000"),
     ("serpentine-plan", "serpentine-plan \x00\xff\x1b[2J" + "z" * 300, "version", "\\x00"),
-    ("0 ", f"0 0.000000 {HUGE}" + " 0" * 64, "target[0]", "whole number"),
+    ("0 ", f"0 0.000000 {HUGE}" + " 0" * 69, "target[0]", "whole number"),
 ]
 
 

@@ -37,7 +37,7 @@ import can
 from .. import plan as _plan
 from .._core import canopen as _co
 from .frames import CanFrame, UnsupportedFrame, from_message, to_message
-from .history import History, HistoryError
+from .history import History, HistoryError, _shown
 
 __all__ = [
     "default_config",
@@ -625,9 +625,10 @@ class PlanRunner:
         try:
             recorded = history.steps()
             if recorded and recorded[-1] > 0:
+                plan_path, sha = (_shown(history.meta(k)) for k in ("plan_path", "plan_sha256"))
                 raise HistoryError(
                     f"history '{self.history_path}' holds steps {recorded[0]}..{recorded[-1]} of plan "
-                    f"{history.meta('plan_path')} (sha256 {history.meta('plan_sha256')[:12]}): "
+                    f"{plan_path} (sha256 {sha[:12]}): "
                     "the arm is not at a start; retract it first "
                     f"(serpentine-can retract --history {self.history_path} --bus ...) "
                     "or use another history file"
