@@ -1,8 +1,8 @@
 #pragma once
 // The plan file (format "serpentine-plan", version 1): a versioned, self-describing text file
 // of CiA 402 profile-position set-points, one line per step, with the manipulator it was made
-// for and the arrangement of every step. The Python package writes and reads the same bytes
-// (serpentine.plan, whose docstring is the format's reference).
+// for and the arrangement of every step. The Python package writes the same bytes and reads
+// through this reader (serpentine.plan, whose docstring is the format's reference).
 //
 // `read_plan` validates everything before anything moves and names the line and the field at
 // fault: the format and version, every manipulator key (the rules of the manipulator
@@ -10,8 +10,11 @@
 // position limits, drive limits), every column of every step (whole numbers where counts are
 // due, finite numbers, targets within the software limits, velocities and accelerations within
 // the drive limits, angles within the joint limits, base on the rail), the targets against the
-// arrangement, and the profiles against the step's duration. Reading allocates (it is setup
-// code); the plan it fills holds every step in fixed arrays for the control loop.
+// arrangement, and the profiles against the step's duration. Bounds: at most max_sections
+// sections, node ids 1..127 (a plan is for drives on one bus), at most max_plan_steps steps;
+// storage grows with the step lines read. Text from the file in a message is an excerpt()
+// (escaped, cut). Reading allocates (it is setup code); the plan it fills holds every step in
+// fixed arrays for the control loop.
 
 #include <algorithm>
 #include <cctype>
