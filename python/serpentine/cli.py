@@ -9,8 +9,8 @@ import sys
 
 import numpy as np
 
-from . import cli_encoders, cli_run
-from .cli_types import positive_float, positive_int
+from . import cli_encoders, cli_init, cli_run
+from .cli_types import UsageError, positive_float, positive_int
 from .demo import add_demo_command
 from .errors import InputError, ManipulatorError
 from .manipulator import Manipulator
@@ -243,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="bend limits, degrees",
     )
     table.set_defaults(run=_cmd_table)
+    cli_init.add_parser(sub)
     cli_encoders.add_parser(sub)
     cli_run.add_parser(sub)
     add_urdf_command(sub)
@@ -250,16 +251,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Exit codes of every ``serpentine`` subcommand (those of serpentine-can where they meet):
+#: 0 done; 1 an input file, or the numbers given, are invalid (a manipulator TOML, a plan file, a
+#: CSV of points: :class:`ManipulatorError`, ``PlanFileError``, :class:`InputError`); 2 a usage
+#: error: a bad argument or combination of them, an output path that cannot be written, or a
+#: request that cannot be carried out as asked (argparse exits 2 for its own errors too).
+#: ``serpentine run`` adds 3 (bus unavailable) and 10 + the fault class, as serpentine-can does.
+EXIT_INVALID_INPUT = 1
+EXIT_USAGE = 2
+
+
+def exit_code(exc: BaseException) -> int | None:
+    """The exit code for an exception a subcommand raised, or None for a bug (a traceback)."""
+    from .plan import PlanFileError
+
+    if isinstance(exc, (ManipulatorError, PlanFileError, InputError)):
+        return EXIT_INVALID_INPUT
+    if isinstance(exc, (UsageError, ValueError, OSError)):
+        return EXIT_USAGE
+    return None
+
+
+def error_message(exc: BaseException) -> str:
+    """One line naming what was wrong (an OSError by its path and reason, not its repr)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = exc.filename if exc.filename is not None else ""
+        return f"{where}: {exc.strerror}" if where else exc.strerror
+    return str(exc) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ManipulatorError, InputError, ValueError, KeyError) as exc:
-        print(f"serpentine {args.command}: error: {exc}", file=sys.stderr)
-        return 2
     except BrokenPipeError:  # `serpentine info | head`: the reader left, which is not an error
         sys.stderr.close()
         return 0
+    except Exception as exc:
+        code = exit_code(exc)
+        if code is None:
+            raise
+        print(f"serpentine {args.command}: error: {error_message(exc)}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":

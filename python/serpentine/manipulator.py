@@ -298,13 +298,12 @@ class Manipulator:
         return out
 
     def to_toml(self, path: str | Path | None = None) -> str:
-        """Write the description as TOML (to ``path`` when given) and return the text."""
-        lines = ["# serpentine manipulator description: lengths in mm, angles in degrees"]
-        for section, table in self.to_dict().items():
-            lines.append(f"\n[{section}]")
-            for key, value in table.items():
-                lines.append(f"{key} = {_toml_value(value)}")
-        text = "\n".join(lines) + "\n"
+        """Write the description as TOML (to ``path`` when given) and return the text: every key,
+        each with a comment saying what it is, its unit and what it allows (the template that
+        ``serpentine init`` writes)."""
+        from .manipulator_toml import commented_toml
+
+        text = commented_toml(self.to_dict(), _toml_value)
         if path is not None:
             Path(path).write_text(text)
         return text
