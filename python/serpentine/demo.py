@@ -62,7 +62,7 @@ from pathlib import Path
 import numpy as np
 
 from .cables import counts_to_mm
-from .cli_types import positive_int
+from .cli_types import output_folder, positive_int
 from .errors import InputError
 from .manipulator import Manipulator
 
@@ -827,7 +827,11 @@ class DemoResult:
             ("scenario", f"{s['scenario']}: {s['description']}"),
             ("arm", s["arm"]),
             ("executor", s["executor"]["label"]),
-            ("plan", f"{s['plan']['steps']} steps, {s['plan']['duration_s']:.2f} s of motion"),
+            (
+                "plan",
+                f"{s['plan']['steps']} steps after step 0 (the start), "
+                f"{s['plan']['duration_s']:.2f} s of motion",
+            ),
             (
                 "encoder samples",
                 f"{m['samples']} every {s['encoder_period_s'] * 1e3:g} ms, {m['accepted']} accepted, "
@@ -1098,7 +1102,8 @@ def _markdown(summary: dict, run, imp: Imperfections, m: Manipulator, execution:
         "",
         "## What ran",
         "",
-        f"- plan: `{s['plan']['file']}`, {s['plan']['steps']} steps, {s['plan']['duration_s']:.2f} s of "
+        f"- plan: `{s['plan']['file']}`, {s['plan']['steps']} steps after step 0 (the start), "
+        f"{s['plan']['duration_s']:.2f} s of "
         f"motion, base travel {s['plan']['base_travel_mm']:.1f} mm",
         f"- execution: **{execution.label}**: {execution.description}",
     ]
@@ -1126,6 +1131,11 @@ def _markdown(summary: dict, run, imp: Imperfections, m: Manipulator, execution:
         "",
     ]
     lines += format_summary_table(summary_rows(run), markdown=True)
+    lines += [
+        "",
+        "*in step*: the plan step under way when the maximum was measured (step s moves the arm "
+        "from arrangement s - 1 to s); *at t s*: its time from the first sample.",
+    ]
     lines += ["", "## Figures", ""]
     for key, name in s["files"].items():
         if key.startswith("figure: "):
@@ -1173,9 +1183,10 @@ def add_demo_command(sub) -> argparse.ArgumentParser:
 
 
 def _cmd_demo(args) -> int:
+    out = output_folder(args.out, "--out")  # before the run, not after a minute of it
     try:
         result = run_demo(
-            args.out,
+            out,
             executor=args.executor,
             steps=args.steps,
             quick=args.quick,

@@ -442,7 +442,11 @@ def angles_vs_feed(run: MeasuredRun) -> AngleSeries:
 
 
 def summary_rows(run: MeasuredRun) -> list[dict]:
-    """One row per section: position errors (mm) and its joint's angle errors (deg)."""
+    """One row per section: position errors (mm) and its joint's angle errors (deg).
+
+    Where the maximum was measured: ``max_in_step``, the plan step under way (step s moves the
+    arm from arrangement s - 1 to s; 0 is the start), and ``max_at_s``, the time since the first
+    sample; ``max_at_step`` is the plan position in fractional steps (``MeasuredRun.step``)."""
     e = section_errors(run)
     rows = []
     for j in range(run.sections):
@@ -451,6 +455,8 @@ def summary_rows(run: MeasuredRun) -> list[dict]:
                 "section": j + 1,
                 "max_error_mm": float(e.max[j]),
                 "max_at_step": float(e.max_step[j]),
+                "max_in_step": int(math.ceil(e.max_step[j] - 1e-9)),
+                "max_at_s": float(run.t[e.max_sample[j]] - run.t[0]),
                 "rms_error_mm": float(e.rms[j]),
                 "final_error_mm": float(e.final[j]),
                 "max_yaw_error_deg": math.degrees(e.max_angle_error[j, 0]),
@@ -465,7 +471,8 @@ def summary_rows(run: MeasuredRun) -> list[dict]:
 _TABLE = (
     ("section", "section", "{:d}"),
     ("max_error_mm", "max mm", "{:.3f}"),
-    ("max_at_step", "at step", "{:.1f}"),
+    ("max_in_step", "in step", "{:d}"),
+    ("max_at_s", "at t s", "{:.2f}"),
     ("rms_error_mm", "rms mm", "{:.3f}"),
     ("final_error_mm", "final mm", "{:.3f}"),
     ("max_yaw_error_deg", "max yaw err deg", "{:.3f}"),

@@ -94,10 +94,14 @@ def plot_arm_comparison(
         magnify = max(1.0, round(0.15 * max(span, 50.0) / max(worst, 1e-6)))
     colours = plt.cm.plasma(np.linspace(0.0, 0.8, len(steps)))
 
-    fig, axes = plt.subplots(2, 2, figsize=(13, 9))
+    # The magnified row only when it magnifies: at x1 it would repeat the true-size row.
+    scales = (1.0, magnify) if magnify > 1 else (1.0,)
+    fig, axes = plt.subplots(
+        len(scales), 2, figsize=(13, 2.0 + 4.5 * len(scales)), squeeze=False, layout="constrained"
+    )
     fig.suptitle(title or "ideal (planned) and measured arm")
     views = ((1, 0, "top view (XY)", "x (mm)"), (1, 2, "side view (YZ)", "z (mm, up)"))
-    for row, scale in enumerate((1.0, magnify)):
+    for row, scale in enumerate(scales):
         for col, (i, j, name, ylabel) in enumerate(views):
             ax = axes[row, col]
             for s, k, a, b, c in zip(steps, samples, ideal, measured, colours, strict=True):
@@ -118,8 +122,8 @@ def plot_arm_comparison(
             what = "deviation true size" if row == 0 else f"deviation magnified x{magnify:g}"
             ax.set_title(f"{name}, {what}; axes not to scale")
             ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(loc="best", fontsize=7, ncol=2)
-    fig.tight_layout()
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(steps), fontsize=8, frameon=False)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
@@ -131,7 +135,7 @@ def plot_position_errors(run: MeasuredRun, out: str | Path, *, title: str = "") 
     out = Path(out)
     n = run.sections
     colours = _section_colours(plt, n)
-    fig, ax = plt.subplots(figsize=(11, 5.5))
+    fig, ax = plt.subplots(figsize=(12, 5.5), layout="constrained")
     for j in range(n):
         ax.plot(run.step, run.position_error[:, j], lw=1.1, color=colours[j], label=f"section {j + 1}")
     _rejected_rug(ax, run.step, run.ok)
@@ -141,8 +145,8 @@ def plot_position_errors(run: MeasuredRun, out: str | Path, *, title: str = "") 
     ax.set_xlim(float(np.nanmin(run.step)), float(np.nanmax(run.step)))
     ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8, ncol=2)
-    fig.tight_layout()
+    # outside the axes, so that it covers no data: every section's error spans the whole run
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
@@ -157,7 +161,7 @@ def plot_joint_angles(run: MeasuredRun, out: str | Path, *, title: str = "") -> 
     n = run.sections
     colours = _section_colours(plt, n)
     deg = 180.0 / math.pi
-    fig, axes = plt.subplots(2, 2, figsize=(13, 9), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9.5), sharex=True, layout="constrained")
     fig.suptitle(title or "joint angles against the feed distance")
     ok = series.ok
     for col, axis_name in enumerate(("yaw alpha", "pitch theta")):
@@ -169,7 +173,6 @@ def plot_joint_angles(run: MeasuredRun, out: str | Path, *, title: str = "") -> 
                 "-",
                 color=colours[j],
                 lw=1.4,
-                label=f"joint {j + 1} planned",
             )
             top.plot(
                 series.measured_feed[ok],
@@ -177,7 +180,6 @@ def plot_joint_angles(run: MeasuredRun, out: str | Path, *, title: str = "") -> 
                 ".",
                 color=colours[j],
                 ms=2.5,
-                label=f"joint {j + 1} measured",
             )
             bottom.plot(
                 series.measured_feed,
@@ -185,7 +187,6 @@ def plot_joint_angles(run: MeasuredRun, out: str | Path, *, title: str = "") -> 
                 "-",
                 color=colours[j],
                 lw=1.0,
-                label=f"joint {j + 1}",
             )
         _rejected_rug(bottom, series.measured_feed, ok)
         top.set_title(f"{axis_name}: planned (lines) and measured (dots)")
@@ -195,9 +196,31 @@ def plot_joint_angles(run: MeasuredRun, out: str | Path, *, title: str = "") -> 
         bottom.set_xlabel("feed: base displacement along the rail (mm)")
         for ax in (top, bottom):
             ax.grid(True, alpha=0.3)
-        bottom.legend(loc="best", fontsize=7, ncol=2)
-    axes[0, 0].legend(loc="best", fontsize=6, ncol=2)
-    fig.tight_layout()
+    # One legend for all four panels, below them: a colour per joint, then what the marks are.
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=colours[j], lw=2, label=f"joint {j + 1}") for j in range(n)]
+    handles += [
+        Line2D([], [], color="0.3", lw=1.4, label="planned"),
+        Line2D([], [], color="0.3", ls="none", marker=".", ms=6, label="measured"),
+    ]
+    rejected = int((~ok).sum())
+    if rejected:
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="red",
+                ls="none",
+                marker="|",
+                ms=10,
+                mew=1.5,
+                label=f"rejected sample ({rejected})",
+            )
+        )
+    fig.legend(
+        handles=handles, loc="outside lower center", ncol=min(len(handles), 10), fontsize=8, frameon=False
+    )
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
@@ -211,7 +234,7 @@ def plot_max_errors(run: MeasuredRun, out: str | Path, *, title: str = "") -> Pa
     n = run.sections
     x = np.arange(1, n + 1)
     width = 0.27
-    fig, ax = plt.subplots(figsize=(max(7.0, 0.9 * n + 3), 5))
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.9 * n + 3), 5), layout="constrained")
     bars = ax.bar(x - width, e.max, width, label="maximum", color="tab:red")
     ax.bar(x, e.rms, width, label="RMS", color="tab:blue")
     ax.bar(x + width, e.final, width, label="at the end of the run", color="tab:gray")
@@ -229,7 +252,6 @@ def plot_max_errors(run: MeasuredRun, out: str | Path, *, title: str = "") -> Pa
     ax.set_title(title or "position error per section over the run")
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
