@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import importlib.machinery
 import json
 import math
 import os
@@ -87,9 +88,15 @@ def log(message: str) -> None:
 
 
 def import_serpentine():
-    """The in-tree package when its compiled module is there (the dev setup), else the installed one."""
+    """The in-tree package when its compiled module was built into it (``python/serpentine/_core``
+    plus an extension suffix, e.g. by an in-tree CMake build), else the installed one. The
+    committed ``python/serpentine/_core/`` folder holds only type stubs: taking the tree for it
+    would import the stubs' folder as an empty namespace package in place of the module."""
     in_tree = ROOT / "python"
-    if any(p.exists() for p in (in_tree / "serpentine").glob("_core*")):
+    compiled = [
+        in_tree / "serpentine" / f"_core{suffix}" for suffix in importlib.machinery.EXTENSION_SUFFIXES
+    ]
+    if any(p.is_file() for p in compiled):
         sys.path.insert(0, str(in_tree))
     try:
         import serpentine
@@ -98,7 +105,7 @@ def import_serpentine():
     except ImportError as exc:
         sys.exit(
             f"bench: cannot import serpentine ({exc}).\n"
-            "Install it (pip install .) or build the module into python/serpentine (README, Dev setup)."
+            "Install it first: pip install . (README, Install and first run)."
         )
     return serpentine
 

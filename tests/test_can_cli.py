@@ -28,6 +28,7 @@ def test_run_simulated_prints_progress_and_a_summary(helix_plan, capsys):
     assert main(["run", str(helix_plan), "--simulate"]) == 0
     out, err = capsys.readouterr()
     assert "run: " in out and "19 simulated drives" in out and "simulated time" in out
+    assert "steps 0..19 (step 0: the start), 19 axes" in out  # 20 plan rows, the first the start
     assert "steps              20 of 20 completed" in out
     assert "frames             " in out and " sent, " in out and " received" in out
     assert "max following error" in out and "faults             none" in out

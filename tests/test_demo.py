@@ -201,3 +201,12 @@ def test_auto_falls_back_in_words_when_a_can_executor_fails(tmp_path, monkeypatc
     assert any("python failed" in n for n in notes) and any("serpentine-can failed" in n for n in notes)
     with pytest.raises(demo.ExecutionFailed, match="TPDO timeout"):
         demo.run_demo(tmp_path, executor="python", steps=3, progress=False, figures=False)
+
+
+def test_the_step_count_says_what_step_0_is(quick_report):
+    """The plan has rows 0..30; row 0 is the start, so 30 steps move the arm: said so."""
+    result, _ = quick_report
+    p = plan.read_plan(result.files["plan"])
+    assert result.summary["plan"]["steps"] == p.steps - 1 == demo.QUICK_STEPS
+    plan_line = next(line for line in result.lines() if line.startswith("plan "))
+    assert plan_line.startswith(f"plan             {demo.QUICK_STEPS} steps after step 0 (the start), ")

@@ -33,7 +33,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "mode, with the controller of serpentine-can. --simulate: simulated drives in this process; --bus: "
         "real drives through python-can. Exit 0 when every step is done, 10 + the fault class after a fault.",
     )
-    p.add_argument("plan", metavar="PLAN", help="the plan file (serpentine plan / plan.write_plan)")
+    p.add_argument(
+        "plan", metavar="PLAN", help="the plan file (serpentine follow ... --plan FILE, or plan.write_plan)"
+    )
     p.add_argument(
         "--simulate",
         action="store_true",
@@ -200,7 +202,8 @@ def _cmd_run(args) -> int:
             print(f"serpentine run: error: {exc}", file=sys.stderr)
             return _EXIT_SETUP
         print(
-            f"run: {args.plan}: {runner.controller.last_step + 1} steps, {plan.target.shape[1]} axes; {where}"
+            f"run: {args.plan}: steps 0..{runner.controller.last_step} (step 0: the start), "
+            f"{plan.target.shape[1]} axes; {where}"
         )
         started = time.perf_counter()
         try:

@@ -331,8 +331,8 @@ int execute(const Options& o, const Plan& plan, const ControllerConfig& config, 
   drain.start();
   install_stop_handlers();
   if (o.rt) say("real time: %s", enable_realtime(80).c_str());
-  say("%s on %s: %d steps, %d axes (nodes %d..%d), cycle %ld us, SYNC every %ld ms%s", what,
-      session.bus->description(), controller->last_step() + 1, plan.manipulator.axes(),
+  say("%s on %s: steps 0..%d (step 0: the start), %d axes (nodes %d..%d), cycle %ld us, SYNC every %ld ms%s",
+      what, session.bus->description(), controller->last_step(), plan.manipulator.axes(),
       plan.manipulator.node_id.minCoeff(), plan.manipulator.node_id.maxCoeff(), o.cycle_us, o.sync_ms,
       options.virtual_time ? ", simulated time" : "");
   Loop loop(*controller, *session.bus, recorder, options);
@@ -539,8 +539,8 @@ bool build_retract_plan(const Plan& plan, const std::vector<HistoryRow>& rows, P
     }
   for (const HistoryRow& row : rows) {
     if (row.step < 0 || row.step >= plan.steps()) {
-      error = "row for step " + std::to_string(row.step) + " lies outside the plan's " +
-              std::to_string(plan.steps()) + " steps";
+      error = "row for step " + std::to_string(row.step) + " lies outside the plan's steps 0.." +
+              std::to_string(plan.steps() - 1);
       return false;
     }
     if (static_cast<int>(row.targets.size()) != axes) {
