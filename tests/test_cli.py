@@ -21,10 +21,10 @@ def test_info_reads_a_file(tmp_path, capsys):
     assert "90 mm (all 10)" in capsys.readouterr().out
 
 
-def test_info_bad_file_exits_2(tmp_path, capsys):
+def test_info_bad_file_exits_1(tmp_path, capsys):
     path = tmp_path / "arm.toml"
     path.write_text("[joints]\nyaw_limit_deg = 120\n")
-    assert main(["info", str(path)]) == 2
+    assert main(["info", str(path)]) == 1  # an invalid input file
     err = capsys.readouterr().err
     assert "[joints] yaw_limit_deg = 120" in err and "0 < value < 90 deg" in err
 

@@ -303,7 +303,7 @@ def test_cli_to_stdout_and_errors(tmp_path, capsys):
     assert ET.fromstring(capsys.readouterr().out).get("name") == "serpentine"
     bad = tmp_path / "bad.toml"
     bad.write_text("[joints]\nyaw_limit_deg = 120\n")
-    assert main(["urdf", str(bad)]) == 2
+    assert main(["urdf", str(bad)]) == 1  # an invalid input file
     assert "yaw_limit_deg = 120" in capsys.readouterr().err
     assert main(["urdf", "-o", str(tmp_path / "missing" / "x.urdf")]) == 2
     assert "serpentine urdf: error: cannot write" in capsys.readouterr().err

@@ -65,6 +65,7 @@ def info_text(m: Manipulator, source: str) -> str:
             f"at {m.spi_frequency / 1e6:g} MHz",
         ),
         ("encoder order", " ".join(f"{j}.{a}" for j, a in m.encoder_order)),
+        ("encoder zero", _values(m.encoder_zero, "counts")),  # raw reading at zero angle
     ]
     width = max(len(k) for k, _ in rows)
     lines = [f"{k:<{width}}  {v}" for k, v in rows]
