@@ -115,12 +115,12 @@ def restore_leftovers() -> None:
     shutil.rmtree(BACKUP)
 
 
-def run(cmd: list[str], timeout: float, env: dict | None = None) -> tuple[int | None, str]:
+def run(cmd: list[str], timeout: float, env: dict | None = None, cwd: Path = ROOT) -> tuple[int | None, str]:
     """Return code (None on timeout) and the combined output of a command, in its own process
     group so that a timeout or Ctrl-C ends all of it."""
     proc = subprocess.Popen(
         cmd,
-        cwd=ROOT,
+        cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -204,7 +204,9 @@ def test_mutant(m: Mutant, jobs: int, timeout: float) -> tuple[str, str]:
         cmd = [str(gtest_binary(name)), "--gtest_brief=1"]
         if m.gtest_filter:
             cmd.append(f"--gtest_filter={m.gtest_filter}")
-        code, _ = run(cmd, timeout, env)
+        # From the build directory, as ctest runs them: tests find their data files through
+        # __FILE__, which ccache's base directory makes relative to it.
+        code, _ = run(cmd, timeout, env, cwd=BUILD)
         if code is None:
             return "killed", f"{name} (timeout)"
         if code != 0:
