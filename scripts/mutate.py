@@ -23,6 +23,7 @@ Not part of CI (minutes per mutant); run it before closing an issue that touches
 from __future__ import annotations
 
 import argparse
+import fcntl
 import os
 import shutil
 import signal
@@ -198,6 +199,8 @@ def test_mutant(m: Mutant, jobs: int, timeout: float) -> tuple[str, str]:
     # mutants die in the first, and a build costs far more than a run.
     for name in m.gtest:
         ok, out = build([name], jobs)
+        if not ok and "static assertion failed" in out:
+            return "killed", f"{name} (a static_assert)"  # a compile-time test caught it
         if not ok:
             tail = "\n".join(out.strip().splitlines()[-15:])
             return "error", f"does not build:\n{tail}"
@@ -238,7 +241,7 @@ def mutate_one(m: Mutant, jobs: int, timeout: float) -> Outcome:
         status, by = test_mutant(m, jobs, timeout)
     finally:
         path.write_bytes(original)
-        backup.unlink()
+        backup.unlink(missing_ok=True)
     return Outcome(m, status, by, time.monotonic() - start)
 
 
@@ -250,7 +253,12 @@ def table(rows: list[list[str]], header: list[str]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--only", metavar="PATTERN", help="mutants whose id or file contains PATTERN")
+    parser.add_argument(
+        "--only",
+        metavar="PATTERN",
+        action="append",
+        help="mutants whose id or file contains PATTERN (repeat for several)",
+    )
     parser.add_argument("--list", action="store_true", help="list the mutants (checked) and exit")
     parser.add_argument("-j", "--jobs", type=int, default=2, help="build jobs (default 2)")
     parser.add_argument("--timeout", type=float, default=300.0, help="s per test command (default 300)")
@@ -258,10 +266,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     mutants = load(args.mutants)
+    BUILD.mkdir(parents=True, exist_ok=True)
+    lock = (BUILD / "lock").open("w")
+    try:  # one run per tree: a second one would take the first one's mutant for a leftover
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise SystemExit(f"another mutate.py runs in {ROOT}: wait for it or stop it") from None
     if args.only:
-        mutants = [m for m in mutants if args.only in m.id or args.only in m.file]
+        mutants = [m for m in mutants if any(p in m.id or p in m.file for p in args.only)]
         if not mutants:
-            raise SystemExit(f"no mutant matches {args.only!r}")
+            raise SystemExit(f"no mutant matches {' or '.join(args.only)}")
     restore_leftovers()
     problems = [(m, check_applies(m)) for m in mutants]
     if args.list:
