@@ -20,14 +20,16 @@ namespace serpentine {
 
 enum class Status : int {
   ok = 0,
-  angle_limit,    ///< a joint angle (or total bend) beyond its limit
-  rail_exit,      ///< the base joint would pass the rail exit
-  stroke,         ///< the base displacement would leave [0, rail stroke]
-  unreachable,    ///< the path behind a joint holds no point at its section length
-  invalid_input,  ///< a non-finite or non-positive step, a zero direction, ...
-  capacity,       ///< the reserved path, undo or history storage is full
-  history,        ///< retract: not that many steps in the history
-  backward,       ///< the tip would move back (90 deg or more from the distal direction)
+  angle_limit,     ///< a joint angle (or total bend) beyond its limit
+  rail_exit,       ///< the base joint would pass the rail exit
+  stroke,          ///< the base displacement would leave [0, rail stroke]
+  unreachable,     ///< the path behind a joint holds no point at its section length
+  invalid_input,   ///< a non-finite or non-positive step, a zero direction, ...
+  capacity,        ///< the reserved path, undo or history storage is full
+  history,         ///< retract: not that many steps in the history
+  backward,        ///< the tip would move back (90 deg or more from the distal direction)
+  out_of_reach,    ///< follow: a target farther from the rail's stroke than the arm is long
+  too_many_steps,  ///< follow: the targets take more steps than max_follow_steps
 };
 
 inline const char* status_name(Status s) {
@@ -50,8 +52,45 @@ inline const char* status_name(Status s) {
       return "history";
     case Status::backward:
       return "backward";
+    case Status::out_of_reach:
+      return "out of reach";
+    case Status::too_many_steps:
+      return "too many steps";
   }
   return "?";
+}
+
+/// The shortest tip move a step makes, mm: the length tolerance of the invariants (DESIGN.md §3).
+/// A shorter move is refused (`invalid_input`); follow treats a target closer than this to the
+/// tip as reached, so that it never appends a step of rounding length whose direction is noise.
+constexpr double min_step = 1e-9;
+
+/// The most steps one follow may take, refused up front (`too_many_steps`): a bound on its work
+/// and memory (the Python layer keeps every arrangement, about 1 kB per step at N = 6). A
+/// feasible path moves the base along the rail by about the tip's travel, so the default 1.5 m
+/// stroke at 5 mm steps takes 300 steps and at 0.01 mm 150000.
+constexpr double max_follow_steps = 1e6;
+
+/// The relative slack of `leg_steps`: rounding in a leg's length (a few ulp of the coordinates)
+/// must not add a step, so a ratio within this of a whole number counts as that number; a step
+/// may therefore exceed `step` by this fraction of it.
+constexpr double leg_step_slack = 1e-9;
+
+/// Steps a leg of `distance` mm takes at `step` mm: ceil(distance / step), the ratio taken within
+/// `leg_step_slack` of a whole number as that number; 0 for a leg shorter than `min_step`. A whole
+/// number as a double, since a bad step (1e-300) may ask for more than any integer type holds.
+inline double leg_steps(double distance, double step) noexcept {
+  if (!(distance >= min_step)) return 0.0;
+  return std::max(1.0, std::ceil(distance / step * (1.0 - leg_step_slack)));
+}
+
+/// How far `target` lies beyond the reach of the rail and the arm, mm (<= 0 when within it): its
+/// distance from the base joint's stretch of rail (base 0 .. stroke) less the arm length. A
+/// target beyond it cannot be reached however the arm bends.
+inline double reach_excess(const Manipulator& m, const Vec3& target) noexcept {
+  const Vec3 back = base_point(m, 0.0);
+  const double along = std::clamp(target.y() - back.y(), 0.0, m.rail_stroke);
+  return (target - base_point(m, along)).norm() - m.arm_length();
 }
 
 /// What a step did, or why it was refused.
@@ -62,8 +101,18 @@ struct StepResult {
   Axis axis = Axis::yaw;  ///< for angle_limit
   double value = 0.0;     ///< the offending value: rad for angles, mm for lengths
   double limit = 0.0;     ///< the limit it breaks, same unit
+  int target = -1;        ///< follow: the target being approached (-1 = none)
   bool ok() const noexcept { return status == Status::ok; }
 };
+
+namespace detail {
+/// A step count for people: whole below 1e15, else in exponent form.
+inline std::string count_text(double n) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, n < 1e15 ? "%.0f" : "%.3g", n);
+  return buf;
+}
+}  // namespace detail
 
 /// The refusal in words: step, joint, axis, value and limit.
 inline std::string describe(const StepResult& r) {
@@ -101,8 +150,20 @@ inline std::string describe(const StepResult& r) {
     case Status::invalid_input:
       std::snprintf(buf, sizeof buf,
                     "step %d refused: invalid input %g (steps must be finite and > 0, directions finite and "
-                    "non-zero, angles finite, and the tip must move)",
-                    r.step, r.value);
+                    "non-zero, angles finite, and the tip must move at least %g mm)",
+                    r.step, r.value, min_step);
+      break;
+    case Status::out_of_reach:
+      std::snprintf(buf, sizeof buf,
+                    "follow refused: target %d is %.1f mm beyond the reach of the rail and the arm (the tip "
+                    "reaches at most the arm length, %.1f mm, from the rail between base 0 and its stroke)",
+                    r.target, r.value, r.limit);
+      break;
+    case Status::too_many_steps:
+      std::snprintf(buf, sizeof buf,
+                    "follow refused: the targets take %s steps, more than the %s one follow may take "
+                    "(take a larger step, or follow the targets in parts)",
+                    detail::count_text(r.value).c_str(), detail::count_text(r.limit).c_str());
       break;
     case Status::capacity:
       std::snprintf(buf, sizeof buf, "step %d refused: the reserved %s storage (%.0f entries) is full",
@@ -266,7 +327,7 @@ class Planner {
     const int step = history_size_;
     if (!target.allFinite()) return invalid(target.norm());
     const Vec3 move = target - tip();
-    if (move.squaredNorm() == 0.0) return invalid(0.0);
+    if (!(move.norm() >= min_step)) return invalid(move.norm());
     // Forward only: a tip moving back would fold the path onto itself. Going back is retract.
     if (!(move.dot(tip_direction()) > 0.0)) {
       const double angle = std::atan2(move.cross(tip_direction()).norm(), move.dot(tip_direction()));
@@ -363,32 +424,110 @@ class Planner {
     return {Status::ok, history_size_ - 1};
   }
 
-  /// Mode 3: pass through every target in turn, at most `step` mm per step, landing exactly on
-  /// each. Stops at the first refusal, which names the step; `target_index` says which target
-  /// was being approached and `steps_taken` how many steps were committed before it.
+  /// Mode 3: pass through every target in turn, landing exactly on each. A leg of length d
+  /// (from where the tip is to the next target) takes n = leg_steps(d, step) equal steps of d / n
+  /// mm, so targets spaced at a multiple of the step leave no sliver step behind; a target closer
+  /// than `min_step` to the tip counts as reached (no step). Refused up front, before any step:
+  /// a non-finite target, a target beyond the reach of the rail and the arm (`out_of_reach`), and
+  /// more steps in all than `max_follow_steps` (`too_many_steps`). Then it stops at the first
+  /// refused step, which names the step and (`target`) the target being approached.
+  /// `target_index` says which target that was and `steps_taken` how many steps were committed.
   StepResult follow(const Eigen::Ref<const Points>& targets, double step, int& target_index,
                     int& steps_taken) noexcept {
-    steps_taken = 0;
-    target_index = 0;
-    if (!(std::isfinite(step) && step > 0)) return invalid(step);
-    for (; target_index < targets.rows(); ++target_index) {
-      const Vec3 target = targets.row(target_index).transpose();
-      if (!target.allFinite()) return invalid(target.norm());
-      for (;;) {
-        const Vec3 gap = target - tip();
-        const double distance = gap.norm();
-        if (distance == 0.0) break;
-        const bool last = distance <= step;
-        const StepResult r = move_tip_to(last ? target : Vec3(tip() + (step / distance) * gap));
-        if (!r.ok()) return r;
-        ++steps_taken;
-        if (last) break;
+    FollowCursor cursor;
+    const StepResult r = follow(targets, step, cursor);
+    target_index = cursor.target;
+    steps_taken = static_cast<int>(cursor.steps_taken);
+    return r;
+  }
+
+  /// Where a follow stands between the slices of it that `follow(targets, step, cursor, ...)`
+  /// takes (a caller may run a long follow in slices, to show progress or to stop it).
+  struct FollowCursor {
+    int target = 0;                 ///< the target being approached (targets.rows() when done)
+    long steps_taken = 0;           ///< steps committed by this follow so far
+    double total_steps = 0;         ///< steps the whole follow takes (known once it has started)
+    bool started = false;           ///< the up-front checks are done
+    long leg_step = 0;              ///< steps of the current leg taken
+    long leg_steps = -1;            ///< steps the current leg takes (-1: the leg has not started)
+    Vec3 leg_start = Vec3::Zero();  ///< where the tip was when the current leg started
+    bool done(const Eigen::Ref<const Points>& targets) const noexcept { return target >= targets.rows(); }
+  };
+
+  /// Mode 3 in slices: takes at most `max_steps` more steps of the follow that `cursor` holds
+  /// (a new cursor starts one), returning ok when the slice is done; `cursor.done(targets)` says
+  /// whether the follow is. The targets and step must be the same for every slice.
+  StepResult follow(const Eigen::Ref<const Points>& targets, double step, FollowCursor& cursor,
+                    long max_steps = std::numeric_limits<long>::max()) noexcept {
+    if (!cursor.started) {
+      if (!(std::isfinite(step) && step > 0)) return invalid(step);
+      const StepResult checked = check_follow(targets, step, cursor);
+      if (!checked.ok()) return checked;
+      cursor.started = true;
+    }
+    for (long budget = max_steps; !cursor.done(targets); ++cursor.target, cursor.leg_steps = -1) {
+      const Vec3 target = targets.row(cursor.target).transpose();
+      if (cursor.leg_steps < 0) {
+        cursor.leg_start = tip();
+        cursor.leg_step = 0;
+        cursor.leg_steps = static_cast<long>(leg_steps((target - cursor.leg_start).norm(), step));
+      }
+      const Vec3 gap = target - cursor.leg_start;
+      while (cursor.leg_step < cursor.leg_steps) {
+        if (budget-- <= 0) return {Status::ok, history_size_ - 1};
+        const long k = cursor.leg_step + 1;
+        // Each point from the leg's start (no drift), the last exactly the target.
+        const Vec3 point = k == cursor.leg_steps
+                               ? target
+                               : Vec3(cursor.leg_start + (static_cast<double>(k) / cursor.leg_steps) * gap);
+        StepResult r = move_tip_to(point);
+        if (!r.ok()) {
+          r.target = cursor.target;
+          return r;
+        }
+        cursor.leg_step = k;
+        ++cursor.steps_taken;
       }
     }
     return {Status::ok, history_size_ - 1};
   }
 
+  /// Steps follow(targets, step) takes from the tip now: the sum of leg_steps over its legs (a
+  /// whole number as a double; NaN for a non-finite target or step).
+  double follow_steps(const Eigen::Ref<const Points>& targets, double step) const noexcept {
+    double total = 0.0;
+    Vec3 from = tip();
+    for (Eigen::Index i = 0; i < targets.rows(); ++i) {
+      const Vec3 target = targets.row(i).transpose();
+      const double n = leg_steps((target - from).norm(), step);
+      if (n > 0) from = target;  // a leg of no step leaves the tip where it is
+      total += n;
+    }
+    return std::isfinite(step) && step > 0 && targets.allFinite() ? total
+                                                                  : std::numeric_limits<double>::quiet_NaN();
+  }
+
  private:
+  /// The up-front checks of a follow (every target finite and within reach, the step count
+  /// within its bound); records the count in the cursor.
+  StepResult check_follow(const Eigen::Ref<const Points>& targets, double step,
+                          FollowCursor& cursor) const noexcept {
+    for (Eigen::Index i = 0; i < targets.rows(); ++i) {
+      const Vec3 target = targets.row(i).transpose();
+      StepResult r = target.allFinite() ? StepResult{} : invalid(target.norm());
+      const double excess = target.allFinite() ? reach_excess(m_, target) : 0.0;
+      if (excess > min_step) r = {Status::out_of_reach, history_size_, 0, Axis::yaw, excess, m_.arm_length()};
+      if (!r.ok()) {
+        r.target = cursor.target = static_cast<int>(i);
+        return r;
+      }
+    }
+    cursor.total_steps = follow_steps(targets, step);
+    if (cursor.total_steps > max_follow_steps)
+      return {Status::too_many_steps, history_size_, 0, Axis::yaw, cursor.total_steps, max_follow_steps};
+    return {Status::ok, history_size_ - 1};
+  }
+
   StepResult invalid(double value) const noexcept {
     return {Status::invalid_input, history_size_, 0, Axis::yaw, value, 0.0};
   }

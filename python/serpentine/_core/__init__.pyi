@@ -7,7 +7,7 @@ import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoders', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
+__all__: list[str] = ['FollowCursor', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoders', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -89,6 +89,10 @@ class Status:
       history
     
       backward
+    
+      out_of_reach
+    
+      too_many_steps
     """
     __members__: typing.ClassVar[dict[str, Status]]
     angle_limit: typing.ClassVar[Status]
@@ -97,8 +101,10 @@ class Status:
     history: typing.ClassVar[Status]
     invalid_input: typing.ClassVar[Status]
     ok: typing.ClassVar[Status]
+    out_of_reach: typing.ClassVar[Status]
     rail_exit: typing.ClassVar[Status]
     stroke: typing.ClassVar[Status]
+    too_many_steps: typing.ClassVar[Status]
     unreachable: typing.ClassVar[Status]
     @typing.overload
     def __eq__(self, other: Status) -> bool:
@@ -160,7 +166,28 @@ class StepResult:
     def step(self) -> int:
         ...
     @property
+    def target(self) -> int:
+        ...
+    @property
     def value(self) -> float:
+        ...
+class FollowCursor:
+    """
+    Where a follow stands between the slices Planner.follow_slice takes.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def started(self) -> bool:
+        ...
+    @property
+    def steps_taken(self) -> int:
+        ...
+    @property
+    def target(self) -> int:
+        ...
+    @property
+    def total_steps(self) -> float:
         ...
 class Planner:
     """
@@ -178,19 +205,27 @@ class Planner:
         """
     def current(self) -> tuple:
         """
-        (angles (N, 2), base mm, joints (N+1, 3), deviation (N,)) now.
+        (angles (N, 2), base mm, joints (N+1, 3), deviation (N,)) now, read-only.
         """
     def follow(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], step: typing.SupportsFloat | typing.SupportsIndex) -> tuple[StepResult, int, int]:
         """
         (StepResult, target index reached, steps taken).
         """
+    def follow_slice(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], step: typing.SupportsFloat | typing.SupportsIndex, cursor: FollowCursor, max_steps: typing.SupportsInt | typing.SupportsIndex) -> tuple[StepResult, bool]:
+        """
+        At most max_steps more steps of the follow `cursor` holds: (StepResult, whether the follow is done). The same targets and step for every slice.
+        """
+    def follow_steps(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], step: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        Steps follow(targets, step) takes from the tip now (a float).
+        """
     def history_arrays(self, start: typing.SupportsInt | typing.SupportsIndex, stop: typing.SupportsInt | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         """
-        Angles (T, N, 2), base (T,) and section deviation (T, N; NaN when not tracked) of entries [start, stop).
+        Angles (T, N, 2), base (T,) and section deviation (T, N; NaN when not tracked) of entries [start, stop), read-only.
         """
     def history_joints(self, start: typing.SupportsInt | typing.SupportsIndex, stop: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Joint points (T, N+1, 3) of entries [start, stop), exact on the path; valid for entries recorded since the last aim.
+        Joint points (T, N+1, 3) of entries [start, stop), exact on the path (read-only); valid for entries recorded since the last aim.
         """
     def move_tip_to(self, point: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> StepResult:
         ...
@@ -219,6 +254,11 @@ class Planner:
     @property
     def path(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
         ...
+    @property
+    def path_size(self) -> int:
+        """
+        Points in the path.
+        """
     @property
     def rail_exit(self) -> int:
         ...
@@ -292,6 +332,10 @@ def joints_to_angles(model: Model, joints: typing.Annotated[numpy.typing.ArrayLi
     """
     Analytic inverse: joint points (T, N+1, 3) -> (angles (T, N, 2), max link length error (T,), section of that error (T,)).
     """
+def leg_steps(distance: typing.SupportsFloat | typing.SupportsIndex, step: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    Steps a follow leg of `distance` mm takes at `step` mm: ceil(distance / step) within leg_step_slack, 0 below min_step.
+    """
 def plan_manipulator_keys() -> list[str]:
     """
     The manipulator keys of the plan format ("<table>.<key>"), in the order they are written.
@@ -307,6 +351,10 @@ def profile_durations(distance: typing.Annotated[numpy.typing.ArrayLike, numpy.i
     """
     How long each drive takes (s) to move distance counts from rest to rest with the given profile
     velocity and acceleration (elementwise; 0 for no move, inf when it could never end).
+    """
+def reach_excess(model: Model, target: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> float:
+    """
+    How far `target` lies beyond the reach of the rail and the arm, mm (<= 0 within it).
     """
 def read_plan_text(text: str, verify_arrangements: bool = True, expected: Model = None) -> tuple:
     """
@@ -325,3 +373,6 @@ def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, 
     """
     Tip Jacobian (6, 2N): linear rows then angular rows.
     """
+leg_step_slack: float = 1e-09
+max_follow_steps: float = 1000000.0
+min_step: float = 1e-09
