@@ -236,7 +236,7 @@ def test_storage_grows_beyond_the_initial_reservation(prototype):
         p.advance(0.05)
     assert len(p.history) == 5001 and p.current.base == pytest.approx(250.0)
     arrs = p.follow([[0, 1360 + 500, 0]], 0.05)
-    assert len(arrs) in (10000, 10001)  # 10000 steps of 0.05 mm, give or take rounding
+    assert len(arrs) == 10000  # 500 mm in 0.05 mm steps: rounding in the 500 mm adds no step
     assert np.array_equal(arrs[-1].tip, [0, 1860, 0])
 
 

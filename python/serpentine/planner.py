@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,7 +18,15 @@ from ._arrays import as_array
 from .errors import InputError
 from .manipulator import Manipulator
 
-__all__ = ["Planner", "Arrangement", "PlanningError", "FeasibilityReport"]
+__all__ = ["Planner", "Arrangement", "PlanningError", "FeasibilityReport", "MAX_FOLLOW_STEPS", "MIN_STEP"]
+
+#: The most steps one :meth:`Planner.follow` may take; a follow that needs more is refused before
+#: it moves (reason ``"too_many_steps"``). The C++ core's ``max_follow_steps``.
+MAX_FOLLOW_STEPS = int(_core.max_follow_steps)
+#: The shortest tip move of a step, mm (the invariants' length tolerance); the C++ ``min_step``.
+MIN_STEP = float(_core.min_step)
+#: Steps per slice of a follow that reports progress (a few ms of work each).
+_PROGRESS_SLICE = 2000
 
 
 class PlanningError(ValueError):
@@ -27,7 +36,11 @@ class PlanningError(ValueError):
     ----------
     reason : str
         ``"angle_limit"``, ``"rail_exit"``, ``"stroke"``, ``"backward"`` (the tip would move back:
-        use retract), ``"unreachable"``, ``"invalid_input"``, ``"capacity"`` or ``"history"``.
+        use retract), ``"unreachable"``, ``"invalid_input"``, ``"capacity"`` or ``"history"``;
+        for :meth:`Planner.follow`, refused before it moves, also ``"out_of_reach"`` (a target
+        farther from the rail than the arm is long; ``value`` is by how much, ``limit`` the arm
+        length) and ``"too_many_steps"`` (``value`` the steps it takes, ``limit``
+        :data:`MAX_FOLLOW_STEPS`).
     step : int
         Index in the history the step would have had.
     joint : int
@@ -45,16 +58,18 @@ class PlanningError(ValueError):
         self.step, self.joint = result.step, result.joint
         self.axis = result.axis if result.status == _core.Status.angle_limit else None
         self.value, self.limit = result.value, result.limit
+        if target is None and result.target >= 0:
+            target = result.target
         self.target = target
         message = result.message
-        if target is not None:
+        if target is not None and f"target {target} " not in message:
             message += f" (approaching target {target})"
         super().__init__(message)
 
 
-@dataclass(frozen=True, eq=False)
-class Arrangement:
-    """One configuration of the arm along its path.
+class Arrangement(NamedTuple):
+    """One configuration of the arm along its path: immutable (a named tuple of read-only
+    arrays, the cheapest immutable record to make, once per step) and compared by identity.
 
     Attributes
     ----------
@@ -81,6 +96,15 @@ class Arrangement:
     def __repr__(self) -> str:
         tip = ", ".join(f"{v:.3f}" for v in self.tip)
         return f"Arrangement(base={self.base:.3f}, tip=({tip}))"
+
+    # Two arrangements are the same only if they are one (their arrays do not compare to a bool).
+    def __eq__(self, other) -> bool:
+        return self is other
+
+    def __ne__(self, other) -> bool:
+        return self is not other
+
+    __hash__ = object.__hash__
 
 
 @dataclass(frozen=True)
@@ -131,7 +155,7 @@ class Planner:
             raise InputError(f"m: expected a Manipulator, got {type(m).__name__}")
         self.manipulator = m
         self._core = _core.Planner(m.model, track_deviation=track_deviation)
-        self._history = [self._arrangement_now()]
+        self._history = [_arrangement(self._core.current())]
 
     # -- state -----------------------------------------------------------------------------------
 
@@ -162,47 +186,60 @@ class Planner:
 
     # -- modes -----------------------------------------------------------------------------------
 
+    # Single steps are the planner's inner loop (a joystick calls one every control period), so
+    # their checks are the compiled module's: numbers go straight to the C++ step, which refuses
+    # what is not finite or > 0; vectors are converted and their shape checked by the binding.
+    # Only when a call fails are the Python checks run, to name what was wrong as they always did.
+
     def advance(self, step: float) -> Arrangement:
         """Mode 1: advance ``step`` mm along the distal section's direction."""
-        return self._step(lambda: self._core.advance(_scalar("step", step)))
+        if type(step) is not float:
+            step = _scalar("step", step)
+        result = self._core.advance(step)
+        return self._now() if result.ok else self._refused(result, self._core.advance, step)
 
     def steer(self, direction, step: float) -> Arrangement:
         """Mode 2: advance ``step`` mm along ``direction`` (3-vector, base frame, any length)."""
-        d = as_array("direction", direction, (3,), batched=False)
-        return self._step(lambda: self._core.steer(d, _scalar("step", step)))
+        if type(step) is not float:
+            step = _scalar("step", step)
+        return self._vector_step(self._core.steer, "direction", direction, step)
 
     def steer_relative(self, yaw: float, pitch: float, step: float) -> Arrangement:
         """Mode 2 as a joystick gives it: yaw then pitch (rad) relative to the distal frame."""
-        return self._step(
-            lambda: self._core.steer_relative(
-                _scalar("yaw", yaw), _scalar("pitch", pitch), _scalar("step", step)
-            )
+        if type(yaw) is not float or type(pitch) is not float or type(step) is not float:
+            yaw, pitch, step = _scalar("yaw", yaw), _scalar("pitch", pitch), _scalar("step", step)
+        result = self._core.steer_relative(yaw, pitch, step)
+        return (
+            self._now() if result.ok else self._refused(result, self._core.steer_relative, yaw, pitch, step)
         )
 
     def move_tip_to(self, point) -> Arrangement:
         """One step that puts the tip exactly on ``point`` (any distance; appended to the path)."""
-        p = as_array("point", point, (3,), batched=False)
-        return self._step(lambda: self._core.move_tip_to(p))
+        return self._vector_step(self._core.move_tip_to, "point", point)
 
     def aim(self, direction) -> Arrangement:
         """Mode 4: turn the distal section about its joint to point along ``direction``.
 
         Only the last joint moves; the path is re-laid from that joint along the new direction.
         """
-        d = as_array("direction", direction, (3,), batched=False)
-        return self._step(lambda: self._core.aim(d))
+        return self._vector_step(self._core.aim, "direction", direction)
 
-    def follow(self, targets, step: float) -> list[Arrangement]:
+    def follow(self, targets, step: float, *, progress=None) -> list[Arrangement]:
         """Mode 3: pass through every target point in turn.
 
-        The tip moves at most ``step`` mm per step and lands exactly on each target; if the first
-        target is not the current tip, the tip goes to it in a straight line first.
+        The tip lands exactly on each target; if the first target is not the current tip, the tip
+        goes to it in a straight line first. A leg of length d takes ``ceil(d / step)`` equal
+        steps (a ratio within a relative 1e-9 of a whole number counts as that number, so rounding
+        never adds a step), and a target within :data:`MIN_STEP` of the tip takes none.
 
         Parameters
         ----------
         targets : array_like, shape (M, 3)
         step : float
             Largest tip move per step, mm.
+        progress : callable, optional
+            ``progress(steps_done, total_steps)``, called after every slice of a few thousand
+            steps (and at the end), e.g. to update a progress bar.
 
         Returns
         -------
@@ -212,27 +249,33 @@ class Planner:
         Raises
         ------
         PlanningError
-            At the first refused step, naming the step and the target; the planner is then
-            returned to its state before the call (the whole follow is refused).
+            Before any step, for a target beyond the reach of the rail and the arm
+            (``"out_of_reach"``) or a follow of more than :data:`MAX_FOLLOW_STEPS` steps
+            (``"too_many_steps"``); else at the first refused step, naming the step and the
+            target. The planner is then returned to its state before the call.
         """
-        t = as_array("targets", targets, (3,), batched=True)
-        if t.ndim != 2:
-            raise InputError(f"targets: expected shape (M, 3), got {t.shape}")
+        t = _targets(targets)
         step = _scalar("step", step)
-        begin, offset, new = len(self._history), 0, []
-        while True:
+        total = self._core.follow_steps(t, step)
+        if total <= MAX_FOLLOW_STEPS:  # else the core refuses it up front
+            self._reserve(int(total))
+        begin, cursor = len(self._history), _core.FollowCursor()
+        slice_steps = _PROGRESS_SLICE if progress is not None else MAX_FOLLOW_STEPS + 1
+        done = False
+        while not done:
             start = self._core.history_size
-            result, target, _ = self._core.follow(t[offset:], step)
-            new += self._collect(start)
-            if result.status != _core.Status.capacity:
-                break
-            # Out of reserved storage: grow, then go on towards the target it stopped short of.
-            self._grow()
-            offset += target
-        if not result.ok:
-            self.retract(len(self._history) - begin)
-            raise PlanningError(result, target=offset + target)
-        return new
+            result, done = self._core.follow_slice(t, step, cursor, slice_steps)
+            self._collect(start)
+            if not result.ok:
+                self.retract(len(self._history) - begin)
+                raise PlanningError(result)
+            if progress is not None:
+                progress(cursor.steps_taken, int(cursor.total_steps))
+        return self._history[begin:]
+
+    def follow_steps(self, targets, step: float) -> int:
+        """The steps :meth:`follow` would take from here (the planner does not move)."""
+        return int(self._core.follow_steps(_targets(targets), _scalar("step", step)))
 
     def retract(self, n_steps: int) -> list[Arrangement]:
         """Mode 5: step back ``n_steps`` entries of the history.
@@ -259,16 +302,17 @@ class Planner:
         Returns a :class:`FeasibilityReport` naming the first offending target and the turning
         radius the path has there against the smallest the arm can follow.
         """
-        t = as_array("targets", targets, (3,), batched=True)
-        if t.ndim != 2:
-            raise InputError(f"targets: expected shape (M, 3), got {t.shape}")
+        t = _targets(targets)
         step = _scalar("step", step)
         trial = self._core.copy()
-        bound = _steps_bound(self.current.tip, t, step)
-        trial.reserve(trial.path.shape[0] + bound, trial.history_size + bound)
+        total = trial.follow_steps(t, step)
+        if total <= MAX_FOLLOW_STEPS:
+            trial.reserve(trial.path_size + int(total) + 2, trial.history_size + int(total) + 1)
         result, target, taken = trial.follow(t, step)
         if result.ok:
             return FeasibilityReport(True, taken)
+        if result.status in (_core.Status.out_of_reach, _core.Status.too_many_steps):
+            return FeasibilityReport(False, 0, result.target if result.target >= 0 else None, result.message)
         # The refused step lies on the leg into target i of `points`: the turns at both ends of
         # that leg are what the arm could not follow.
         points = np.vstack([self.current.tip[None], t])
@@ -287,38 +331,68 @@ class Planner:
 
     # -- internals -------------------------------------------------------------------------------
 
-    def _step(self, call) -> Arrangement:
-        result = call()
-        if result.status == _core.Status.capacity:
-            self._grow()
-            result = call()
-        if not result.ok:
-            raise PlanningError(result)
-        arrangement = self._arrangement_now()
+    def _now(self) -> Arrangement:
+        """The arrangement after a step, appended to the history."""
+        arrangement = _arrangement(self._core.current())
         self._history.append(arrangement)
         return arrangement
+
+    def _vector_step(self, method, name: str, vector, *args) -> Arrangement:
+        """A step taking a 3-vector first; the binding converts and checks it, and only when it
+        cannot (or the step finds it not finite) do the Python checks name what was wrong."""
+        try:
+            result = method(vector, *args)
+        except (TypeError, ValueError):  # not a (3,) array of numbers that converts safely
+            vector = as_array(name, vector, (3,), batched=False)  # raises InputError naming it ...
+            result = method(vector, *args)  # ... or converts what the binding would not
+        if result.ok:
+            return self._now()
+        if result.status == _core.Status.invalid_input:
+            as_array(name, vector, (3,), batched=False)  # a non-finite vector is an InputError
+        return self._refused(result, method, vector, *args)
+
+    def _refused(self, result, method, *args) -> Arrangement:
+        """A step that did not succeed: out of reserved storage, grow it and take the step again;
+        else raise its PlanningError (the state is unchanged)."""
+        if result.status == _core.Status.capacity:
+            self._grow()
+            result = method(*args)
+            if result.ok:
+                return self._now()
+        raise PlanningError(result)
 
     def _grow(self) -> None:
         path, history, undo = self._core.capacities
         self._core.reserve(2 * path + 16, 2 * history + 16, 2 * undo + 16)
 
-    def _arrangement_now(self) -> Arrangement:
-        return _frozen(*self._core.current())
+    def _reserve(self, steps: int) -> None:
+        """Room for ``steps`` more steps (at least doubling, so that many short follows stay
+        linear in their steps)."""
+        path, history, undo = self._core.capacities
+        need_path = self._core.path_size + steps + 2
+        need_history = self._core.history_size + steps + 1
+        if need_path > path or need_history > history:
+            self._core.reserve(max(need_path, 2 * path), max(need_history, 2 * history), undo)
 
     def _collect(self, start: int) -> list[Arrangement]:
         """Arrangements of history entries [start, now) that the core took in one call."""
         stop = self._core.history_size
         angles, base, deviation = self._core.history_arrays(start, stop)
         joints = self._core.history_joints(start, stop)
-        new = [_frozen(angles[k], base[k], joints[k], deviation[k]) for k in range(stop - start)]
+        new = [
+            _arrangement((angles[k], float(base[k]), joints[k], deviation[k])) for k in range(stop - start)
+        ]
         self._history.extend(new)
         return new
 
 
-def _frozen(angles, base, joints, deviation) -> Arrangement:
-    for a in (angles, joints, deviation):
-        a.flags.writeable = False
-    return Arrangement(angles, float(base), joints, deviation)
+def _arrangement(fields: tuple) -> Arrangement:
+    """An Arrangement of (angles, base, joints, deviation), the arrays read-only as the core
+    makes them; without the named tuple's Python-level __new__, a tenth of a single step."""
+    return _new_tuple(Arrangement, fields)
+
+
+_new_tuple = tuple.__new__
 
 
 def _scalar(name: str, value) -> float:
@@ -327,10 +401,11 @@ def _scalar(name: str, value) -> float:
     return float(value)
 
 
-def _steps_bound(tip, targets, step) -> int:
-    points = np.vstack([tip[None], targets])
-    lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    return int(np.sum(np.ceil(lengths / max(float(step), 1e-9)))) + len(targets) + 1
+def _targets(targets) -> np.ndarray:
+    t = as_array("targets", targets, (3,), batched=True)
+    if t.ndim != 2:
+        raise InputError(f"targets: expected shape (M, 3), got {t.shape}")
+    return t
 
 
 def _circumradius(a, b, c) -> float:

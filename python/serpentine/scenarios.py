@@ -102,12 +102,13 @@ class Scenario:
             chamber = Chamber(chamber.wall_y + shift[1], chamber.centre + shift, chamber.radius)
         return Scenario(self.name, self.description, m, self.targets + shift, self.step, self.script, chamber)
 
-    def run(self, planner: Planner | None = None) -> tuple[Planner, list[Arrangement]]:
-        """Plan the scenario (on a new planner with deviation tracking unless one is given)."""
+    def run(self, planner: Planner | None = None, *, progress=None) -> tuple[Planner, list[Arrangement]]:
+        """Plan the scenario (on a new planner with deviation tracking unless one is given);
+        ``progress`` goes to :meth:`Planner.follow` (a scripted scenario takes it as a whole)."""
         planner = planner or Planner(self.manipulator, track_deviation=True)
         if self.script is not None:
             return planner, self.script(planner)
-        return planner, planner.follow(self.targets, self.step)
+        return planner, planner.follow(self.targets, self.step, progress=progress)
 
 
 def _start(m: Manipulator) -> np.ndarray:
