@@ -17,12 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
 from .planner import Arrangement
 
 __all__ = [
     "max_deviation_bound",
     "min_turning_radius",
     "deviation_table",
+    "check_section_length",
+    "check_bend_limit_deg",
     "RunSummary",
     "summarize",
     "deviation_history",
@@ -39,11 +42,40 @@ def min_turning_radius(length, theta):
     return np.asarray(length) / (2 * np.sin(np.asarray(theta) / 2))
 
 
+def check_section_length(value, name: str = "length") -> float:
+    """``value`` as a section length, mm: a finite number > 0, else :class:`InputError`."""
+    length = _number(name, value)
+    if not (math.isfinite(length) and length > 0):
+        raise InputError(f"{name} = {value!r}: expected a section length > 0 mm")
+    return length
+
+
+def check_bend_limit_deg(value, name: str = "limit") -> float:
+    """``value`` as a bend limit, deg: strictly between 0 and 90 (as every joint limit of a
+    manipulator description, and where the closed forms hold), else :class:`InputError`."""
+    limit = _number(name, value)
+    if not 0.0 < limit < 90.0:
+        raise InputError(f"{name} = {value!r}: expected a bend limit in (0, 90) deg")
+    return limit
+
+
+def _number(name: str, value) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{name} = {value!r}: expected a number")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r}: expected a number") from None
+
+
 def deviation_table(
     lengths: Sequence[float] = (90.0, 120.0, 150.0, 185.0, 220.0),
     limits_deg: Sequence[float] = (10.0, 15.0, 20.0, 30.0, 45.0),
 ) -> list[dict]:
-    """Both closed forms over section lengths (mm) and bend limits (deg), one row per pair."""
+    """Both closed forms over section lengths (mm, > 0) and bend limits (deg, in (0, 90)), one
+    row per pair; :class:`InputError` names a value outside those."""
+    lengths = [check_section_length(v, f"lengths[{i}]") for i, v in enumerate(lengths)]
+    limits_deg = [check_bend_limit_deg(v, f"limits_deg[{i}]") for i, v in enumerate(limits_deg)]
     rows = []
     for length in lengths:
         for limit in limits_deg:

@@ -5,12 +5,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from . import cli_encoders, cli_run
-from .cli_types import positive_float, positive_int
+from .analysis import check_bend_limit_deg, check_section_length
+from .cli_types import finite_float, positive_float, positive_int
 from .demo import add_demo_command
 from .errors import InputError, ManipulatorError
 from .manipulator import Manipulator
@@ -145,14 +148,62 @@ def _resized(m: Manipulator, sections: int, length: float) -> Manipulator:
     return Manipulator.from_dict(data, source="--sections/--length")
 
 
+def _output_path(option: str, text: str | None) -> Path | None:
+    """The file an option names for writing, checked before any work: its folder must exist and
+    be writable, and it must not be a folder itself."""
+    if text is None:
+        return None
+    path = Path(text)
+    folder = path.parent
+    if path.is_dir():
+        raise InputError(f"{option} {text}: is a folder, expected a file to write")
+    if not folder.is_dir():
+        raise InputError(f"{option} {text}: cannot write it: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise InputError(f"{option} {text}: cannot write it: permission denied")
+    return path
+
+
+class _FollowProgress:
+    """A progress bar (tqdm, on stderr) for a follow long enough to wait for; tqdm leaves it out
+    when stderr is not a terminal."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.bar = enabled, None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            if not self.enabled or total < PROGRESS_MIN_STEPS:
+                return
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total, unit="step", desc="follow", file=sys.stderr, disable=None, leave=False
+            )
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+#: A follow of at least this many steps shows a progress bar (about a second of planning).
+PROGRESS_MIN_STEPS = 100_000
+
+
 def _cmd_follow(args) -> int:
     from .analysis import summarize
     from .planner import Planner
 
+    plot, plan_file = _output_path("--plot", args.plot), _output_path("--plan", args.plan)
     scenario = _follow_setup(args)
     planner = Planner(scenario.manipulator, track_deviation=True)
     start = planner.current
-    _, arrangements = scenario.run(planner)
+    progress = _FollowProgress(not args.no_progress)
+    try:
+        _, arrangements = scenario.run(planner, progress=progress)
+    finally:
+        progress.close()
     summary = summarize(arrangements, start=start)
     m = scenario.manipulator
     print(f"{scenario.name}: {scenario.description}")
@@ -168,18 +219,32 @@ def _cmd_follow(args) -> int:
             f"hole clearance: the backbone crosses the wall at most {offsets.max():.2f} mm from the hole "
             f"centre (hole radius {scenario.chamber.radius:g} mm)"
         )
-    if args.plot:
+    if plan_file is not None:
+        from .plan import write_plan
+
+        try:
+            plan = write_plan(plan_file, m, planner.history)
+        except OSError as exc:
+            raise InputError(f"--plan {plan_file}: cannot write it: {exc.strerror or exc}") from None
+        print(
+            f"plan: {plan_file} ({plan.steps} steps, step 0 = the start; "
+            f"{plan.duration.sum():.2f} s of motion; serpentine-can check {plan_file})"
+        )
+    if plot is not None:
         from .plots import plot_run
 
-        out = plot_run(
-            planner.path,
-            arrangements,
-            args.plot,
-            chamber=scenario.chamber,
-            targets=None if scenario.script else scenario.targets,
-            title=f"{scenario.name}: {m.sections} x {m.length[0]:g} mm, "
-            f"max deviation {summary.max_deviation:.2f} mm",
-        )
+        try:
+            out = plot_run(
+                planner.path,
+                arrangements,
+                plot,
+                chamber=scenario.chamber,
+                targets=None if scenario.script else scenario.targets,
+                title=f"{scenario.name}: {m.sections} x {m.length[0]:g} mm, "
+                f"max deviation {summary.max_deviation:.2f} mm",
+            )
+        except OSError as exc:
+            raise InputError(f"--plot {plot}: cannot write it: {exc.strerror or exc}") from None
         print(f"figure: {out}")
     return 0
 
@@ -199,6 +264,18 @@ def _cmd_table(args) -> int:
             f"{r['min_turning_radius_mm']:>9.1f}"
         )
     return 0
+
+
+def _argument(check):
+    """An argparse type from a check of analysis (one rule for the library and the command)."""
+
+    def parse(text: str) -> float:
+        try:
+            return check(finite_float(text), "value")
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc).replace("value = ", "", 1)) from None
+
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -223,12 +300,18 @@ def build_parser() -> argparse.ArgumentParser:
     follow.add_argument("--length", type=positive_float, help="section length, mm")
     follow.add_argument("--step", type=positive_float, help="largest tip move per step, mm")
     follow.add_argument("--plot", metavar="OUT.png", help="save a figure of the run")
+    follow.add_argument(
+        "--plan",
+        metavar="FILE",
+        help="write the motion plan (serpentine-plan 1) that serpentine-can run executes",
+    )
+    follow.add_argument("--no-progress", action="store_true", help="no progress bar on stderr for long runs")
     follow.set_defaults(run=_cmd_follow)
 
     table = sub.add_parser("table", help="closed-form max deviation and min turning radius over L and limits")
     table.add_argument(
         "--lengths",
-        type=positive_float,
+        type=_argument(check_section_length),
         nargs="+",
         default=[90.0, 120.0, 150.0, 185.0, 220.0],
         metavar="L",
@@ -236,11 +319,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     table.add_argument(
         "--limits",
-        type=positive_float,
+        type=_argument(check_bend_limit_deg),
         nargs="+",
         default=[10.0, 15.0, 20.0, 30.0, 45.0],
         metavar="DEG",
-        help="bend limits, degrees",
+        help="bend limits, degrees, each in (0, 90)",
     )
     table.set_defaults(run=_cmd_table)
     cli_encoders.add_parser(sub)
