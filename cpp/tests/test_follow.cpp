@@ -223,3 +223,26 @@ TEST(Follow, AStepRefusedOnTheWayNamesItsTarget) {
   EXPECT_EQ(target, 1);
   EXPECT_GE(steps, 20);
 }
+
+TEST(Follow, ChordDeviationSkipsOnlyThePointsOfStraightLegs) {
+  // The deviation over the corners alone equals the one over every path point, at every step.
+  Planner p(Manipulator::uniform(6, 185.0), {1 << 14, 1 << 14, true});
+  std::mt19937 rng(11);
+  const Points targets = waypoints(p, rng, 30, 37.0, 0.08);
+  Planner::FollowCursor cursor;
+  while (!cursor.done(targets)) {
+    ASSERT_TRUE(p.follow(targets, 0.7, cursor, 13).ok());
+    const auto& loc = p.locations();
+    for (int j = 1; j <= 6; ++j) {
+      const Vec3 a = p.path().at(loc[j - 1]), d = p.path().at(loc[j]) - a;
+      double worst = 0.0;  // every point strictly between the two joints
+      for (int k = loc[j - 1].segment + 1; k <= loc[j].segment; ++k) {
+        const Vec3 q = p.path()[k] - a;
+        worst = std::max(worst, (q - std::clamp(q.dot(d) / d.squaredNorm(), 0.0, 1.0) * d).norm());
+      }
+      ASSERT_NEAR(p.section_deviation()[j - 1], worst, 1e-12) << "section " << j;
+      ASSERT_NEAR(p.history_deviation(p.history_size() - 1)[j - 1], worst, 1e-12);
+    }
+  }
+  EXPECT_GT(p.section_deviation().maxCoeff(), 0.1);
+}

@@ -271,9 +271,10 @@ def _argument(check):
 
     def parse(text: str) -> float:
         try:
-            return check(finite_float(text), "value")
+            return check(finite_float(text))
         except InputError as exc:
-            raise argparse.ArgumentTypeError(str(exc).replace("value = ", "", 1)) from None
+            expected = str(exc).split(": ", 1)[1]  # "<name> = <value>: expected ..."
+            raise argparse.ArgumentTypeError(f"{expected}, got {text}") from None
 
     return parse
 

@@ -35,6 +35,7 @@ class Path {
     if (this != &other) {
       reserve(other.capacity());
       points_.assign(other.points_.begin(), other.points_.end());
+      corner_before_.assign(other.corner_before_.begin(), other.corner_before_.end());
     }
     return *this;
   }
@@ -47,15 +48,31 @@ class Path {
     points_.reserve(points);
     points_.resize(points_.capacity(), Vec3::Zero());
     points_.resize(size);
+    corner_before_.reserve(points_.capacity());
+    corner_before_.resize(points_.capacity(), 0);
+    corner_before_.resize(size);
   }
   std::size_t capacity() const noexcept { return points_.capacity(); }
   std::size_t size() const noexcept { return points_.size(); }
   bool full() const noexcept { return points_.size() == points_.capacity(); }
 
   /// Appends a point; the caller checks `full()` first (appending never allocates then).
-  void push(const Vec3& p) noexcept { points_.push_back(p); }
+  /// `straight_on` says the point continues the last segment's straight line (the point before
+  /// it is no corner of the path), as the inner steps of a follow leg do; chord_deviation then
+  /// skips that point, since on a straight piece the farthest point from a chord is an end.
+  void push(const Vec3& p, bool straight_on = false) noexcept {
+    const int k = static_cast<int>(points_.size());
+    corner_before_.push_back(k == 0 ? -1 : straight_on && k >= 2 ? corner_before_[k - 1] : k - 1);
+    points_.push_back(p);
+  }
   /// Shrinks to the first n points.
-  void truncate(std::size_t n) noexcept { points_.resize(n); }
+  void truncate(std::size_t n) noexcept {
+    points_.resize(n);
+    corner_before_.resize(n);
+  }
+  /// The last corner of the path before point k (a point where it may change direction; the
+  /// first point counts as one), -1 for k = 0.
+  int corner_before(int k) const noexcept { return corner_before_[k]; }
 
   const Vec3& operator[](std::size_t i) const noexcept { return points_[i]; }
   const Vec3& back() const noexcept { return points_.back(); }
@@ -73,6 +90,7 @@ class Path {
 
  private:
   std::vector<Vec3> points_;
+  std::vector<int> corner_before_;  // per point, see corner_before()
 };
 
 namespace detail {
@@ -126,13 +144,16 @@ inline bool place_behind(const Path& path, const Vec3& centre, const PathLocatio
 }
 
 /// Largest distance from the chord a-b of the path points strictly between locations `from`
-/// and `to` (the chord deviation of the section spanning them).
+/// and `to` (the chord deviation of the section spanning them). The distance from a segment is
+/// convex along a straight line, so only the path's corners between them can be the farthest:
+/// the points a follow leg lays on a straight line (hundreds per section at fine steps) are
+/// skipped, and the work is the corners', not the points'.
 inline double chord_deviation(const Path& path, const PathLocation& from, const PathLocation& to) noexcept {
   const Vec3 a = path.at(from), b = path.at(to);
   const Vec3 d = b - a;
   const double dd = d.squaredNorm();
   double worst = 0.0;
-  for (int k = from.segment + 1; k <= to.segment; ++k) {
+  for (int k = to.segment; k > from.segment; k = path.corner_before(k)) {
     const Vec3 p = path[k] - a;
     const double s = dd > 0.0 ? std::clamp(p.dot(d) / dd, 0.0, 1.0) : 0.0;
     worst = std::max(worst, (p - s * d).norm());

@@ -323,7 +323,11 @@ class Planner {
 
   /// The primitive of every advancing mode: the tip moves to `target` (appended to the path)
   /// and every joint slides along the path behind it.
-  StepResult move_tip_to(const Vec3& target) noexcept {
+  StepResult move_tip_to(const Vec3& target) noexcept { return move_tip_to(target, false); }
+
+ private:
+  /// move_tip_to; `straight_on`: the target continues the last path segment's line (see Path::push).
+  StepResult move_tip_to(const Vec3& target, bool straight_on) noexcept {
     const int step = history_size_;
     if (!target.allFinite()) return invalid(target.norm());
     const Vec3 move = target - tip();
@@ -336,7 +340,7 @@ class Planner {
     if (path_.full()) return full(0);
     if (history_full()) return full(2);
     const std::size_t old_size = path_.size();
-    path_.push(target);
+    path_.push(target, straight_on);
     const int trial_exit = extended_rail_exit(rail_exit_, static_cast<int>(old_size));
     trial_loc_[n_] = path_.end();
     trial_joints_.row(n_) = target.transpose();
@@ -358,6 +362,7 @@ class Planner {
     return {Status::ok, step};
   }
 
+ public:
   /// Mode 4: turn the distal section about its joint (joint N) to point along `direction`; the
   /// path is re-laid from joint N along the new direction (the cut-off tail is kept so that
   /// retract restores it).
@@ -480,7 +485,7 @@ class Planner {
         const Vec3 point = k == cursor.leg_steps
                                ? target
                                : Vec3(cursor.leg_start + (static_cast<double>(k) / cursor.leg_steps) * gap);
-        StepResult r = move_tip_to(point);
+        StepResult r = move_tip_to(point, k > 1);  // the leg's inner points lie on one line
         if (!r.ok()) {
           r.target = cursor.target;
           return r;
