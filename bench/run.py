@@ -10,7 +10,9 @@ goes to stderr):
   the yaw alternating +-1e-4 rad, median of repeated batches), per section, and after 1e5 steps of
   path against the start;
 - Python: one ``Planner.advance`` for the same N, split into the compiled call, the arrays it
-  copies out and the Python layer; a whole ``Planner.follow`` of the helix scenario per step;
+  copies out and the Python layer; every single-step method (advance, steer, steer_relative,
+  move_tip_to, aim, retract(1)) at N = 10 against the 10 µs target; a whole ``Planner.follow``
+  of the helix scenario per step;
 - baselines on the same tip points (those of the geometric planner's run of the helix): our
   FABRIK (single forward pass, and full FABRIK with the base on the rail), the SLSQP numerical
   FTL, and pyfabrik's FABRIK, with time per step, tip error, the largest distance of a joint from
@@ -49,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import itertools
 import json
 import math
 import os
@@ -209,6 +212,58 @@ def python_advance(sp, n: int, repeats: int) -> dict:
     if core.history_size != steps - 16 + 1:  # the public planner raises on a refusal itself
         raise RuntimeError(f"advance N = {n}: steps of the compiled planner were refused")
     return {"n": n, "public_ns": ns_public, "core_ns": ns_core, "current_ns": ns_current}
+
+
+#: The single-step methods of the public Planner, each measured at N = 10 against the issue's
+#: 10 us target: what a joystick loop calls once per control period.
+SINGLE_STEPS = ("advance", "steer", "steer_relative", "move_tip_to", "aim", "retract(1)")
+
+
+def python_single_steps(sp, repeats: int, n: int = 10) -> dict[str, float]:
+    """ns per call of every single-step method of the public Planner (arguments as a caller
+    has them: floats, and numpy float64 3-vectors made before the timing)."""
+    m = sp.Manipulator(sections=n, length=SECTION_LENGTH)
+    calls, ahead = 1000, np.array([0.0, 1.0, 0.0])
+
+    def along_the_rail(p):  # move_tip_to one point further on per call
+        tip = p.current.tip
+        points = iter([tip + ADVANCE_STEP * (k + 1) * ahead for k in range((repeats + 1) * calls)])
+        return lambda: p.move_tip_to(next(points))
+
+    def turning(p):  # aim the distal section +-0.5 deg about its joint, in turn
+        p.advance(1.0)
+        turns = itertools.cycle([np.array([0.0087, 1.0, 0.0]), np.array([-0.0087, 1.0, 0.0])])
+        return lambda: p.aim(next(turns))
+
+    setups = {
+        "advance": lambda p: lambda: p.advance(ADVANCE_STEP),
+        "steer": lambda p: lambda: p.steer(ahead, ADVANCE_STEP),
+        "steer_relative": lambda p: lambda: p.steer_relative(0.0, 0.0, ADVANCE_STEP),
+        "move_tip_to": along_the_rail,
+        "aim": turning,
+    }
+    out = {}
+    for name in SINGLE_STEPS:
+        p = sp.Planner(m, track_deviation=False)
+        if name == "retract(1)":
+            out[name] = _retract_ns(p, calls, repeats)
+        else:
+            out[name] = per_call_ns(setups[name](p), calls, repeats)
+    return out
+
+
+def _retract_ns(p, calls: int, repeats: int) -> float:
+    """ns per retract(1), each batch stepping back over ``calls`` steps advanced before it."""
+    times = []
+    for batch in range(repeats + 1):
+        for _ in range(calls):
+            p.advance(ADVANCE_STEP)
+        start = time.perf_counter_ns()
+        for _ in range(calls):
+            p.retract(1)
+        if batch > 0:
+            times.append((time.perf_counter_ns() - start) / calls)
+    return statistics.median(times)
 
 
 def python_follow(sp, scenario, repeats: int) -> dict:
@@ -525,15 +580,16 @@ def build_table(cpp: dict, py: dict, settings: dict) -> tuple[list[list[str]], d
         note=f"{check(verdicts['cpp_step'])} steer_relative (advance {fmt_time(by_n[10]['advance_ns'])}; "
         f"follow of the tip points {fmt_time(tips_cpp)} at N={sections})",
     )
-    py10 = next(a for a in py["advance"] if a["n"] == 10)["public_ns"]
-    verdicts["python_step"] = py10 <= PYTHON_STEP_TARGET_NS
-    add(
-        "target: ≤ 10 µs per single step through Python",
-        10,
-        fmt_time(py10),
-        ratio=f"{py10 / PYTHON_STEP_TARGET_NS:.3g} of target",
-        note=f"{check(verdicts['python_step'])} Planner.advance",
-    )
+    single = py["single_steps"]
+    verdicts["python_step"] = all(ns <= PYTHON_STEP_TARGET_NS for ns in single.values())
+    for name, ns in single.items():
+        add(
+            f"target: ≤ 10 µs per Planner.{name} through Python",
+            10,
+            fmt_time(ns),
+            ratio=f"{ns / PYTHON_STEP_TARGET_NS:.3g} of target",
+            note=f"{check(ns <= PYTHON_STEP_TARGET_NS)} one step, its arrangement kept in the history",
+        )
     lo, hi = SECTIONS[-2], SECTIONS[-1]
     exponent = math.log(by_n[hi]["steer_ns"] / by_n[lo]["steer_ns"]) / math.log(hi / lo)
     per_section = [by_n[n]["steer_ns"] / n for n in SECTIONS]
@@ -642,6 +698,8 @@ def planner_section(args, sp, exe: Path) -> tuple[str, dict, dict[str, bool]]:
     for n in SECTIONS:
         log(f"Python: Planner.advance, N = {n}")
         py["advance"].append(python_advance(sp, n, args.repeats))
+    log("Python: every single-step Planner method, N = 10")
+    py["single_steps"] = python_single_steps(sp, args.repeats)
     log(f"Python: Planner.follow({args.scenario})")
     py["follow"] = python_follow(sp, scenario, args.repeats)
     py["geometric"] = geometric_run(sp, m, tips, tip_step, args.repeats)

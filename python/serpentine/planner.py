@@ -202,7 +202,15 @@ class Planner:
         """Mode 2: advance ``step`` mm along ``direction`` (3-vector, base frame, any length)."""
         if type(step) is not float:
             step = _scalar("step", step)
-        return self._vector_step(self._core.steer, "direction", direction, step)
+        try:
+            result = self._core.steer(direction, step)
+        except (TypeError, ValueError):  # not a (3,) array of numbers that converts safely
+            return self._vector_step(self._core.steer, "direction", direction, step)
+        return (
+            self._now()
+            if result.ok
+            else self._vector_refused(result, self._core.steer, "direction", direction, step)
+        )
 
     def steer_relative(self, yaw: float, pitch: float, step: float) -> Arrangement:
         """Mode 2 as a joystick gives it: yaw then pitch (rad) relative to the distal frame."""
@@ -215,14 +223,26 @@ class Planner:
 
     def move_tip_to(self, point) -> Arrangement:
         """One step that puts the tip exactly on ``point`` (any distance; appended to the path)."""
-        return self._vector_step(self._core.move_tip_to, "point", point)
+        try:
+            result = self._core.move_tip_to(point)
+        except (TypeError, ValueError):
+            return self._vector_step(self._core.move_tip_to, "point", point)
+        return (
+            self._now() if result.ok else self._vector_refused(result, self._core.move_tip_to, "point", point)
+        )
 
     def aim(self, direction) -> Arrangement:
         """Mode 4: turn the distal section about its joint to point along ``direction``.
 
         Only the last joint moves; the path is re-laid from that joint along the new direction.
         """
-        return self._vector_step(self._core.aim, "direction", direction)
+        try:
+            result = self._core.aim(direction)
+        except (TypeError, ValueError):
+            return self._vector_step(self._core.aim, "direction", direction)
+        return (
+            self._now() if result.ok else self._vector_refused(result, self._core.aim, "direction", direction)
+        )
 
     def follow(self, targets, step: float, *, progress=None) -> list[Arrangement]:
         """Mode 3: pass through every target point in turn.
@@ -338,17 +358,17 @@ class Planner:
         return arrangement
 
     def _vector_step(self, method, name: str, vector, *args) -> Arrangement:
-        """A step taking a 3-vector first; the binding converts and checks it, and only when it
-        cannot (or the step finds it not finite) do the Python checks name what was wrong."""
-        try:
-            result = method(vector, *args)
-        except (TypeError, ValueError):  # not a (3,) array of numbers that converts safely
-            vector = as_array(name, vector, (3,), batched=False)  # raises InputError naming it ...
-            result = method(vector, *args)  # ... or converts what the binding would not
-        if result.ok:
-            return self._now()
+        """A step whose 3-vector the binding could not take: the Python checks name what was
+        wrong, or convert what the binding would not convert by itself."""
+        vector = as_array(name, vector, (3,), batched=False)
+        result = method(vector, *args)
+        return self._now() if result.ok else self._vector_refused(result, method, name, vector, *args)
+
+    def _vector_refused(self, result, method, name: str, vector, *args) -> Arrangement:
+        """A refused step taking a 3-vector: a non-finite vector is an InputError, as the
+        Python checks always said; else as :meth:`_refused`."""
         if result.status == _core.Status.invalid_input:
-            as_array(name, vector, (3,), batched=False)  # a non-finite vector is an InputError
+            as_array(name, vector, (3,), batched=False)
         return self._refused(result, method, vector, *args)
 
     def _refused(self, result, method, *args) -> Arrangement:

@@ -66,9 +66,10 @@ inline const char* status_name(Status s) {
 constexpr double min_step = 1e-9;
 
 /// The most steps one follow may take, refused up front (`too_many_steps`): a bound on its work
-/// and memory (the Python layer keeps every arrangement, about 1 kB per step at N = 6). A
-/// feasible path moves the base along the rail by about the tip's travel, so the default 1.5 m
-/// stroke at 5 mm steps takes 300 steps and at 0.01 mm 150000.
+/// and memory (the Python layer keeps every arrangement: `serpentine follow` holds about 1.7 kB
+/// per step at N = 6, so 1.7 GB at the bound). A feasible path moves the base along the rail by
+/// about the tip's travel, so the default 1.5 m stroke takes 300 steps at 5 mm and 150000 at
+/// 0.01 mm (10 feed encoder counts).
 constexpr double max_follow_steps = 1e6;
 
 /// The relative slack of `leg_steps`: rounding in a leg's length (a few ulp of the coordinates)
