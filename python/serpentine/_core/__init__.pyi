@@ -7,7 +7,7 @@ import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
+__all__: list[str] = ['FollowCursor', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoders', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -89,6 +89,10 @@ class Status:
       history
     
       backward
+    
+      out_of_reach
+    
+      too_many_steps
     """
     __members__: typing.ClassVar[dict[str, Status]]
     angle_limit: typing.ClassVar[Status]
@@ -97,8 +101,10 @@ class Status:
     history: typing.ClassVar[Status]
     invalid_input: typing.ClassVar[Status]
     ok: typing.ClassVar[Status]
+    out_of_reach: typing.ClassVar[Status]
     rail_exit: typing.ClassVar[Status]
     stroke: typing.ClassVar[Status]
+    too_many_steps: typing.ClassVar[Status]
     unreachable: typing.ClassVar[Status]
     @typing.overload
     def __eq__(self, other: Status) -> bool:
@@ -160,7 +166,28 @@ class StepResult:
     def step(self) -> int:
         ...
     @property
+    def target(self) -> int:
+        ...
+    @property
     def value(self) -> float:
+        ...
+class FollowCursor:
+    """
+    Where a follow stands between the slices Planner.follow_slice takes.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def started(self) -> bool:
+        ...
+    @property
+    def steps_taken(self) -> int:
+        ...
+    @property
+    def target(self) -> int:
+        ...
+    @property
+    def total_steps(self) -> float:
         ...
 class Planner:
     """
@@ -178,19 +205,27 @@ class Planner:
         """
     def current(self) -> tuple:
         """
-        (angles (N, 2), base mm, joints (N+1, 3), deviation (N,)) now.
+        (angles (N, 2), base mm, joints (N+1, 3), deviation (N,)) now, read-only.
         """
     def follow(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], step: typing.SupportsFloat | typing.SupportsIndex) -> tuple[StepResult, int, int]:
         """
         (StepResult, target index reached, steps taken).
         """
+    def follow_slice(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], step: typing.SupportsFloat | typing.SupportsIndex, cursor: FollowCursor, max_steps: typing.SupportsInt | typing.SupportsIndex) -> tuple[StepResult, bool]:
+        """
+        At most max_steps more steps of the follow `cursor` holds: (StepResult, whether the follow is done). The same targets and step for every slice.
+        """
+    def follow_steps(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], step: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        Steps follow(targets, step) takes from the tip now (a float).
+        """
     def history_arrays(self, start: typing.SupportsInt | typing.SupportsIndex, stop: typing.SupportsInt | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         """
-        Angles (T, N, 2), base (T,) and section deviation (T, N; NaN when not tracked) of entries [start, stop).
+        Angles (T, N, 2), base (T,) and section deviation (T, N; NaN when not tracked) of entries [start, stop), read-only.
         """
     def history_joints(self, start: typing.SupportsInt | typing.SupportsIndex, stop: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Joint points (T, N+1, 3) of entries [start, stop), exact on the path; valid for entries recorded since the last aim.
+        Joint points (T, N+1, 3) of entries [start, stop), exact on the path (read-only); valid for entries recorded since the last aim.
         """
     def move_tip_to(self, point: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> StepResult:
         ...
@@ -220,6 +255,11 @@ class Planner:
     def path(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
         ...
     @property
+    def path_size(self) -> int:
+        """
+        Points in the path.
+        """
+    @property
     def rail_exit(self) -> int:
         ...
     @property
@@ -236,8 +276,7 @@ def arrangement_targets(model: Model, angles: typing.Annotated[numpy.typing.Arra
     """
 def axis_counts(model: Model, displacements: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"]:
     """
-    Absolute targets in counts of every axis: 3N cables, then the feed. Raises ValueError naming the
-    axis whose count is outside the drive's 32-bit range.
+    Absolute targets in counts of every axis: 3N cables, then the feed.
     """
 def axis_position_range(model: Model) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
     """
@@ -272,16 +311,6 @@ def drive_limits(model: Model, cable_max_velocity: typing.SupportsFloat | typing
     Drive limits in counts (rounded down) from mm/s and mm/s^2, and the software position limits:
     dict of max_velocity, max_acceleration, min_position, max_position (int64, (A,)) and end_tolerance (s).
     """
-def encoder_entry(text: str, sections: typing.SupportsInt | typing.SupportsIndex) -> typing.Any:
-    """
-    (joint, 'yaw' | 'pitch') of an encoder order entry "J.yaw" / "J.pitch" (J in 1..sections, digits
-    only), or None: the rule of the description file and of the plan file.
-    """
-def excerpt(text: bytes, limit: typing.SupportsInt | typing.SupportsIndex = 60) -> str:
-    """
-    Text from a file as a message shows it: printable ASCII as is (a backslash doubled), other bytes
-    as \\xNN, cut after `limit` characters with '...'.
-    """
 def find_profile_ending_within(distance: typing.SupportsInt | typing.SupportsIndex, earliest: typing.SupportsFloat | typing.SupportsIndex, latest: typing.SupportsFloat | typing.SupportsIndex, max_velocity: typing.SupportsInt | typing.SupportsIndex, max_acceleration: typing.SupportsInt | typing.SupportsIndex) -> typing.Any:
     """
     An integer (velocity, acceleration) within the limits whose move ends within [earliest, latest] s,
@@ -303,14 +332,13 @@ def joints_to_angles(model: Model, joints: typing.Annotated[numpy.typing.ArrayLi
     """
     Analytic inverse: joint points (T, N+1, 3) -> (angles (T, N, 2), max link length error (T,), section of that error (T,)).
     """
+def leg_steps(distance: typing.SupportsFloat | typing.SupportsIndex, step: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    Steps a follow leg of `distance` mm takes at `step` mm: ceil(distance / step) within leg_step_slack, 0 below min_step.
+    """
 def plan_manipulator_keys() -> list[str]:
     """
     The manipulator keys of the plan format ("<table>.<key>"), in the order they are written.
-    """
-def plan_manipulator_value(text: bytes) -> typing.Any:
-    """
-    A manipulator value of a plan file (the reader's TOML subset) as int, float, bool, str or list;
-    raises ValueError saying why it is none.
     """
 def plan_steps(model: Model, max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], min_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end_tolerance: typing.SupportsFloat | typing.SupportsIndex, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> dict:
     """
@@ -323,6 +351,10 @@ def profile_durations(distance: typing.Annotated[numpy.typing.ArrayLike, numpy.i
     """
     How long each drive takes (s) to move distance counts from rest to rest with the given profile
     velocity and acceleration (elementwise; 0 for no move, inf when it could never end).
+    """
+def reach_excess(model: Model, target: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> float:
+    """
+    How far `target` lies beyond the reach of the rail and the arm, mm (<= 0 within it).
     """
 def read_plan_text(text: str, verify_arrangements: bool = True, expected: Model = None) -> tuple:
     """
@@ -341,7 +373,6 @@ def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, 
     """
     Tip Jacobian (6, 2N): linear rows then angular rows.
     """
-LARGEST_NODE_ID: int = 127
-MAX_COUNTS_PER_REV: int = 4294967295
-MAX_PLAN_STEPS: int = 1000000
-MAX_SECTIONS: int = 10000
+leg_step_slack: float = 1e-09
+max_follow_steps: float = 1000000.0
+min_step: float = 1e-09
