@@ -7,7 +7,7 @@ import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['FollowCursor', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoders', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
+__all__: list[str] = ['FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -276,7 +276,8 @@ def arrangement_targets(model: Model, angles: typing.Annotated[numpy.typing.Arra
     """
 def axis_counts(model: Model, displacements: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"]:
     """
-    Absolute targets in counts of every axis: 3N cables, then the feed.
+    Absolute targets in counts of every axis: 3N cables, then the feed. Raises ValueError naming the
+    axis whose count is outside the drive's 32-bit range.
     """
 def axis_position_range(model: Model) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
     """
@@ -311,6 +312,16 @@ def drive_limits(model: Model, cable_max_velocity: typing.SupportsFloat | typing
     Drive limits in counts (rounded down) from mm/s and mm/s^2, and the software position limits:
     dict of max_velocity, max_acceleration, min_position, max_position (int64, (A,)) and end_tolerance (s).
     """
+def encoder_entry(text: str, sections: typing.SupportsInt | typing.SupportsIndex) -> typing.Any:
+    """
+    (joint, 'yaw' | 'pitch') of an encoder order entry "J.yaw" / "J.pitch" (J in 1..sections, digits
+    only), or None: the rule of the description file and of the plan file.
+    """
+def excerpt(text: bytes, limit: typing.SupportsInt | typing.SupportsIndex = 60) -> str:
+    """
+    Text from a file as a message shows it: printable ASCII as is (a backslash doubled), other bytes
+    as \\xNN, cut after `limit` characters with '...'.
+    """
 def find_profile_ending_within(distance: typing.SupportsInt | typing.SupportsIndex, earliest: typing.SupportsFloat | typing.SupportsIndex, latest: typing.SupportsFloat | typing.SupportsIndex, max_velocity: typing.SupportsInt | typing.SupportsIndex, max_acceleration: typing.SupportsInt | typing.SupportsIndex) -> typing.Any:
     """
     An integer (velocity, acceleration) within the limits whose move ends within [earliest, latest] s,
@@ -339,6 +350,11 @@ def leg_steps(distance: typing.SupportsFloat | typing.SupportsIndex, step: typin
 def plan_manipulator_keys() -> list[str]:
     """
     The manipulator keys of the plan format ("<table>.<key>"), in the order they are written.
+    """
+def plan_manipulator_value(text: bytes) -> typing.Any:
+    """
+    A manipulator value of a plan file (the reader's TOML subset) as int, float, bool, str or list;
+    raises ValueError saying why it is none.
     """
 def plan_steps(model: Model, max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], min_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end_tolerance: typing.SupportsFloat | typing.SupportsIndex, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> dict:
     """
@@ -373,6 +389,10 @@ def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, 
     """
     Tip Jacobian (6, 2N): linear rows then angular rows.
     """
+LARGEST_NODE_ID: int = 127
+MAX_COUNTS_PER_REV: int = 4294967295
+MAX_PLAN_STEPS: int = 1000000
+MAX_SECTIONS: int = 10000
 leg_step_slack: float = 1e-09
 max_follow_steps: float = 1000000.0
 min_step: float = 1e-09
