@@ -214,7 +214,9 @@ def test_the_simulator_boots_and_serves_its_dictionary():
 
 
 def test_a_drive_is_brought_up_and_moved_by_hand():
-    net = co.DriveNetwork([co.DriveConfig(node_id=5)])
+    # The drives here start with the map the controller writes (RPDO1 / TPDO1 as in cia402.hpp);
+    # the factory map and the PDO configuration are in tests/test_real_drives.py and the gtests.
+    net = co.DriveNetwork([co.DriveConfig(node_id=5, pdo_map=co.PdoMap.serpentine)])
     host = Host(net)
     drive = net[0]
     for frame in (
@@ -242,6 +244,7 @@ def test_a_drive_is_brought_up_and_moved_by_hand():
 
 
 def enabled_drive(**config):
+    config = {"pdo_map": co.PdoMap.serpentine, **config}
     net = co.DriveNetwork([co.DriveConfig(node_id=1, mode_of_operation=1, **config)])
     host = Host(net)
     host.send(co.nmt_frame(co.NmtCommand.start))

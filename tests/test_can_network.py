@@ -25,7 +25,8 @@ def drain(bus, timeout=0.0):
 
 @pytest.fixture
 def network():
-    with scan.SimulatedNetwork.for_nodes(range(1, 20)) as net:
+    # The controller's PDO map from the start, so that a SYNC gets TPDO1 without a bring-up.
+    with scan.SimulatedNetwork.for_nodes(range(1, 20), pdo_map=co.PdoMap.serpentine) as net:
         yield net
 
 

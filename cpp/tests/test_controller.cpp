@@ -54,7 +54,24 @@ class Recorder : public ControllerObserver {
   std::function<void(int)> on_step;
   std::vector<int> steps;
   int faults = 0;
-  Recorder() { steps.reserve(1024); }
+  std::vector<DriveNote> notes;
+  Recorder() {
+    steps.reserve(1024);
+    notes.reserve(1024);
+  }
+  void note(const DriveNote& n) noexcept override {
+    if (notes.size() < notes.capacity()) notes.push_back(n);
+  }
+  std::string notes_text() const {
+    std::string all;
+    for (const DriveNote& n : notes) {
+      char text[256];
+      describe_note(n, text, sizeof text);
+      all += text;
+      all += '\n';
+    }
+    return all;
+  }
   void step_completed(int step, std::int64_t) noexcept override {
     steps.push_back(step);
     if (on_step) on_step(step);
@@ -201,7 +218,6 @@ TEST(Controller, BringUpSendsTheDesignSequence) {
   std::vector<CanFrame> to_node;
   for (const CanFrame& f : bench.sent)
     if (f.id == cob::sdo_rx(node) || f.id == cob::nmt || f.id == cob::rpdo(1, node)) to_node.push_back(f);
-  ASSERT_GE(to_node.size(), 20u);
   const auto le = [](std::int64_t v) {
     const auto u = static_cast<std::uint32_t>(v);
     return std::array<std::uint8_t, 4>{static_cast<std::uint8_t>(u), static_cast<std::uint8_t>(u >> 8),
@@ -214,9 +230,40 @@ TEST(Controller, BringUpSendsTheDesignSequence) {
                       {0x23, static_cast<std::uint8_t>(index), static_cast<std::uint8_t>(index >> 8), sub,
                        b[0], b[1], b[2], b[3]});
   };
-  const std::vector<CanFrame> expected = {
-      make_frame(0x000, {0x80, 0x00}),
-      make_frame(0x601, {0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0}),
+  const auto up = [&](std::uint16_t index, std::uint8_t sub) {
+    return make_frame(cob::sdo_rx(node), {0x40, static_cast<std::uint8_t>(index),
+                                          static_cast<std::uint8_t>(index >> 8), sub, 0, 0, 0, 0});
+  };
+  const auto sdo1 = [&](std::uint16_t index, std::uint8_t sub, std::uint8_t v) {
+    return make_frame(cob::sdo_rx(node), {0x2F, static_cast<std::uint8_t>(index),
+                                          static_cast<std::uint8_t>(index >> 8), sub, v, 0, 0, 0});
+  };
+  // One PDO in CiA 301 order: disable, sub 0 = 0, the entries, the count, the type, enable; read back.
+  const auto pdo = [&](std::uint16_t comm, std::uint16_t map, std::uint32_t cob, std::uint8_t type,
+                       std::uint32_t e1, std::uint32_t e2) {
+    return std::vector<CanFrame>{sdo4(comm, 1, cob | 0x80000000u),
+                                 sdo1(map, 0, 0),
+                                 sdo4(map, 1, e1),
+                                 sdo4(map, 2, e2),
+                                 sdo1(map, 0, 2),
+                                 sdo1(comm, 2, type),
+                                 sdo4(comm, 1, cob),
+                                 up(comm, 1),
+                                 up(comm, 2),
+                                 up(map, 0),
+                                 up(map, 1),
+                                 up(map, 2)};
+  };
+  std::vector<CanFrame> expected = {make_frame(0x000, {0x80, 0x00}), up(0x1000, 0),
+                                    // no EDS: the objects serpentine needs must answer
+                                    up(0x1017, 0), up(0x6040, 0), up(0x6041, 0), up(0x6060, 0), up(0x6064, 0),
+                                    up(0x607A, 0), up(0x6502, 0), up(0x1001, 0), up(0x603F, 0)};
+  for (const CanFrame& f : pdo(0x1400, 0x1600, 0x201, 255, 0x60400010, 0x607A0020)) expected.push_back(f);
+  for (const CanFrame& f : pdo(0x1800, 0x1A00, 0x181, 1, 0x60410010, 0x60640020)) expected.push_back(f);
+  const std::vector<CanFrame> rest = {
+      sdo4(0x1801, 1, 0x80000281),
+      sdo4(0x1802, 1, 0x80000381),
+      sdo4(0x1803, 1, 0x80000481),
       make_frame(0x601, {0x2F, 0x60, 0x60, 0x00, 0x01, 0, 0, 0}),
       make_frame(0x601, {0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0}),
       sdo4(0x607D, 1, plan.limits.min_position[0]),
@@ -225,10 +272,17 @@ TEST(Controller, BringUpSendsTheDesignSequence) {
       sdo4(0x6081, 0, plan.limits.max_velocity[0]),
       sdo4(0x6083, 0, plan.limits.max_acceleration[0]),
       sdo4(0x6084, 0, plan.limits.max_acceleration[0]),
+      make_frame(0x601, {0x2B, 0x5A, 0x60, 0x00, 0x02, 0x00, 0, 0}),  // quick stop option 2
+      sdo4(0x6085, 0, 2 * plan.limits.max_acceleration[0]),
+      up(0x1016, 0),
+      up(0x1016, 1),
+      up(0x1016, 2),                                                        // a free consumer entry
       make_frame(0x601, {0x23, 0x16, 0x10, 0x01, 0xFA, 0x00, 0x7F, 0x00}),  // node 0x7F, 250 ms
       make_frame(0x601, {0x2B, 0x17, 0x10, 0x00, 0x64, 0x00, 0, 0}),        // 100 ms
       make_frame(0x000, {0x01, 0x00}),
   };
+  expected.insert(expected.end(), rest.begin(), rest.end());
+  ASSERT_GE(to_node.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(to_node[i], expected[i]) << "frame " << i;
   const std::vector<std::uint16_t> words = bench.controlwords_to(node);
   ASSERT_GE(words.size(), 5u);
@@ -762,4 +816,259 @@ TEST(Controller, TheLoopAllocatesNothing) {
     EXPECT_EQ(bench.status, with_fault ? ControllerStatus::stopped : ControllerStatus::completed);
     EXPECT_EQ(during, 0u) << (with_fault ? "with a fault" : "a whole plan");
   }
+}
+
+// --- bring-up on drives as they ship (pdo_config.hpp, object_dictionary.hpp, bring_up.hpp) -------
+
+namespace {
+
+std::string sent_sdo_objects(const Bench& bench, std::uint8_t node) {
+  std::string out;
+  for (const CanFrame& f : bench.sent)
+    if (f.id == cob::sdo_rx(node)) {
+      char text[16];
+      std::snprintf(text, sizeof text, "%04X:%02X ", get_u16(&f.data[1]), f.data[3]);
+      out += text;
+    }
+  return out;
+}
+
+}  // namespace
+
+TEST(BringUp, ADriveLackingOptionalObjectsRunsAndTheSkipsAreNoted) {
+  const Plan& plan = plan5();
+  std::vector<DriveConfig> drives = drive_configs(plan);
+  drives[2].absent_objects = {0x607F, 0x605A, 0x6084, 0x1016, 0x6085};
+  ControllerConfig config;
+  config.last_step = 2;
+  Bench bench(plan, config, drives);
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  const std::string notes = bench.recorder.notes_text();
+  EXPECT_NE(notes.find("node 3 (axis 2) has no 0x607F:00 (max profile velocity) (object does not exist"),
+            std::string::npos)
+      << notes;
+  EXPECT_NE(notes.find("0x605A:00 (quick stop option code)"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("node 3 (axis 2) has no 0x1016:00"), std::string::npos) << notes;
+  // No 0x6084 in the steps for that drive, and no consumer entry to switch off at the end.
+  const std::string objects = sent_sdo_objects(bench, 3);
+  EXPECT_EQ(objects.find("6084:00", objects.rfind("1017:00 ")), std::string::npos) << objects;
+  EXPECT_EQ(bench.controller.consumer_sub(2), 0);
+  EXPECT_EQ(bench.controller.consumer_sub(1), 1);
+}
+
+TEST(BringUp, ADriveLackingARequiredObjectIsRefusedNamingNodeAndObject) {
+  const Plan& plan = plan5();
+  std::vector<DriveConfig> drives = drive_configs(plan);
+  drives[1].absent_objects = {0x607A};
+  Bench bench(plan, {}, drives);
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  EXPECT_EQ(bench.controller.fault().kind, FaultClass::bring_up);
+  EXPECT_NE(bench.fault_text().find("node 2 (axis 1): the drive lacks an object serpentine needs (0x607A:00 "
+                                    "target position: object does not exist"),
+            std::string::npos)
+      << bench.fault_text();
+  EXPECT_EQ(bench.controller.fault().reaction, Reaction::none);
+}
+
+TEST(BringUp, ADriveWithoutProfilePositionIsRefused) {
+  const Plan& plan = plan5();
+  std::vector<DriveConfig> drives = drive_configs(plan);
+  drives[4].supported_modes = 0x0C;  // profile velocity and torque only
+  Bench bench(plan, {}, drives);
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  EXPECT_NE(bench.fault_text().find("node 5 (axis 4): the drive does not support profile position mode"),
+            std::string::npos)
+      << bench.fault_text();
+}
+
+TEST(BringUp, TheModeDisplayIsPolledUntilItShowsTheModeWithinItsTimeout) {
+  const Plan& plan = plan5();
+  std::vector<DriveConfig> drives = drive_configs(plan);
+  drives[0].mode_switch_ns = 80 * ms;
+  ControllerConfig config;
+  config.last_step = 0;
+  {
+    Bench bench(plan, config, drives);
+    ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+    const std::string objects = sent_sdo_objects(bench, 1);
+    std::size_t polls = 0;
+    for (std::size_t at = objects.find("6061:00"); at != std::string::npos;
+         at = objects.find("6061:00", at + 1))
+      ++polls;
+    EXPECT_GE(polls, 3u) << objects;
+  }
+  config.mode_timeout_ns = 30 * ms;
+  Bench bench(plan, config, drives);
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  EXPECT_NE(bench.fault_text().find("did not take profile position mode"), std::string::npos)
+      << bench.fault_text();
+}
+
+TEST(BringUp, OurHeartbeatEntryGoesToAFreeSubIndexNotOverAnotherNodes) {
+  const Plan& plan = plan5();
+  std::vector<DriveConfig> drives = drive_configs(plan);
+  drives[0].consumer_heartbeat = 0x00200064;  // sub 1 watches node 0x20, as configured by others
+  drives[1].consumer_heartbeat = 0x00200064;
+  drives[1].other_consumer = 0x00210064;  // both taken
+  Bench bench(plan, {}, drives);
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  EXPECT_EQ(bench.controller.consumer_sub(0), 2);
+  EXPECT_EQ(bench.controller.consumer_sub(1), 0);
+  EXPECT_EQ(bench.net[0].config().consumer_heartbeat, 0x00200064u);
+  const std::string notes = bench.recorder.notes_text();
+  EXPECT_NE(notes.find("node 1 (axis 0) watches our heartbeat in 0x1016:02"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("node 2 (axis 1): every 0x1016 sub-index (2) watches another node"), std::string::npos)
+      << notes;
+  // At the end, only our entry is switched off.
+  const std::string objects = sent_sdo_objects(bench, 1);
+  EXPECT_EQ(objects.find("1016:01", objects.rfind("1017:00 ")), std::string::npos) << objects;
+  EXPECT_NE(objects.find("1016:02", objects.rfind("1017:00 ")), std::string::npos) << objects;
+}
+
+TEST(BringUp, OtherPdoNumbersWorkAndAnEdsLimitsWhatIsWritten) {
+  const Plan& plan = plan5();
+  ControllerConfig config;
+  config.last_step = 2;
+  const std::string eds = R"([1000]
+ObjectType=0x7
+AccessType=ro
+[1017]
+ObjectType=0x7
+AccessType=rw
+[6040]
+AccessType=rw
+[6041]
+AccessType=ro
+[6060]
+AccessType=rw
+[6061]
+AccessType=ro
+[6064]
+AccessType=ro
+[607A]
+AccessType=rw
+[6081]
+AccessType=rw
+[6083]
+AccessType=rw
+[1402]
+ObjectType=0x9
+[1402sub0]
+AccessType=ro
+[1402sub1]
+AccessType=rw
+[1402sub2]
+AccessType=rw
+[1602]
+ObjectType=0x8
+[1602sub0]
+AccessType=rw
+[1602sub1]
+AccessType=rw
+[1602sub2]
+AccessType=rw
+[1801]
+ObjectType=0x9
+[1801sub1]
+AccessType=rw
+[1801sub2]
+AccessType=rw
+[1A01]
+ObjectType=0x8
+[1A01sub0]
+AccessType=rw
+[1A01sub1]
+AccessType=rw
+[1A01sub2]
+AccessType=rw
+[6502]
+ObjectType=0x7
+AccessType=const
+)";
+  DriveSetup setup;
+  setup.node = 4;
+  setup.pdo.rpdo = 3;
+  setup.pdo.tpdo = 2;
+  setup.objects = parse_eds(eds, "drive4.eds");
+  config.drives.push_back(setup);
+  Bench bench(plan, config);
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  const std::string objects = sent_sdo_objects(bench, 4);
+  for (const char* absent : {"607F", "605A", "6085", "6084", "607D", "1016", "1001", "603F", "1800", "1802"})
+    EXPECT_EQ(objects.find(absent), std::string::npos) << absent << " in " << objects;
+  EXPECT_NE(objects.find("1402:01"), std::string::npos);
+  EXPECT_NE(objects.find("1A01:02"), std::string::npos);
+  std::size_t rpdo3 = 0;
+  for (const CanFrame& f : bench.sent) rpdo3 += f.id == cob::rpdo(3, 4) ? 1 : 0;
+  EXPECT_GT(rpdo3, 4u);
+  EXPECT_EQ(bench.net[3].position_actual(), plan.target(2, 3));
+  EXPECT_NE(bench.recorder.notes_text().find(
+                "node 4 (axis 3) has no 0x607F:00 (max profile velocity) (not in its EDS)"),
+            std::string::npos);
+}
+
+TEST(BringUp, AnEdsWithoutARequiredObjectRefusesBeforeAnythingIsSent) {
+  const Plan& plan = plan5();
+  ControllerConfig config;
+  DriveSetup setup;
+  setup.node = 2;
+  setup.objects = parse_eds("[1000]\nAccessType=ro\n[6040]\nAccessType=rw\n", "two.eds");
+  config.drives.push_back(setup);
+  try {
+    Controller controller(plan, config);
+    FAIL() << "expected a refusal";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("node 2 (axis 1): two.eds has no 0x1017:00 (producer heartbeat time)"),
+        std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(parse_eds("[1000]\nAccessType=rx\n", "bad.eds"), std::invalid_argument);
+  try {
+    parse_eds("[1000]\nAccessType=rx\n", "bad.eds");
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "bad.eds:2: AccessType: expected ro, wo, rw, rwr, rww or const, got 'rx'");
+  }
+}
+
+TEST(BringUp, APdoTheDriveDoesNotTakeIsRefusedInWords) {
+  const Plan& plan = plan5();
+  ControllerConfig config;
+  Bench bench(plan, config);
+  bool injected = false;
+  bench.before_send = [&](const CanFrame& f) {
+    if (!injected && f.id == cob::sdo_rx(3) && get_u16(&f.data[1]) == 0x1A00 && f.data[3] == 2) {
+      injected = true;
+      bench.net[2].abort_next_sdo(sdo_abort::cannot_map);
+    }
+    return true;
+  };
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  EXPECT_NE(
+      bench.fault_text().find("node 3 (axis 2): the drive did not take the PDO configuration (0x1A00:02 "
+                              "TPDO1 mapping: object cannot be mapped to the PDO"),
+      std::string::npos)
+      << bench.fault_text();
+}
+
+TEST(BringUp, AfterAnEmcyTheErrorRegisterAndCodeAreReadAndSaidInWords) {
+  const Plan& plan = plan5();
+  ControllerConfig config;
+  Bench bench(plan, config);
+  bool injected = false;
+  bench.every_cycle = [&] {
+    if (!injected && bench.controller.step() == 1 && bench.controller.phase() == ControllerPhase::moving) {
+      injected = true;
+      bench.net[2].raise_fault(bench.now, 0x2310);
+    }
+  };
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  EXPECT_EQ(bench.controller.fault().kind, FaultClass::emcy);
+  const std::string notes = bench.recorder.notes_text();
+  EXPECT_NE(notes.find("node 3 (axis 2) error code 0x603F = 0x2310 (continuous over-current)"), std::string::npos)
+      << notes;
+  EXPECT_NE(notes.find("node 3 (axis 2) error register 0x1001 = 0x03 (generic, current)"), std::string::npos)
+      << notes;
+  EXPECT_TRUE(bench.controller.standstill_confirmed());
 }

@@ -131,9 +131,12 @@ class Bench {
   std::array<CanFrame, 64> buffer_{};
 };
 
+// The simulator's own tests talk RPDO1 / TPDO1 directly, so their drives start with the map the
+// controller writes; the factory map and the PDO rules have tests of their own (PdoConfiguration).
 DriveConfig drive_config(std::uint8_t node) {
   DriveConfig config;
   config.node_id = node;
+  config.pdo_map = PdoMap::serpentine;
   return config;
 }
 
@@ -406,14 +409,15 @@ TEST(DriveSimulator, SdoReadsEveryObject) {
   const std::pair<std::uint16_t, std::uint8_t> objects[] = {
       {0x1000, 0}, {0x1001, 0}, {0x1016, 0}, {0x1016, 1}, {0x1017, 0}, {0x6040, 0}, {0x6041, 0},
       {0x6060, 0}, {0x6061, 0}, {0x6064, 0}, {0x6065, 0}, {0x607A, 0}, {0x607D, 0}, {0x607D, 1},
-      {0x607D, 2}, {0x607F, 0}, {0x6081, 0}, {0x6083, 0}, {0x6084, 0}};
+      {0x607D, 2}, {0x607F, 0}, {0x6081, 0}, {0x6083, 0}, {0x6084, 0}, {0x603F, 0}, {0x605A, 0},
+      {0x6085, 0}, {0x6502, 0}, {0x1016, 2}, {0x1400, 1}, {0x1603, 8}, {0x1A00, 0}, {0x1803, 2}};
   for (const auto& [index, sub] : objects)
     EXPECT_EQ(bench.read(5, index, sub), SdoStatus::done) << std::hex << index << ":" << int(sub);
   std::uint32_t value = 0;
   EXPECT_EQ(bench.read(5, 0x607D, 0, &value), SdoStatus::done);
   EXPECT_EQ(value, 2u);
   EXPECT_EQ(bench.read(5, 0x1016, 0, &value), SdoStatus::done);
-  EXPECT_EQ(value, 1u);
+  EXPECT_EQ(value, 2u);
   EXPECT_EQ(bench.read(5, 0x607D, 1, &value), SdoStatus::done);
   EXPECT_EQ(static_cast<std::int32_t>(value), std::numeric_limits<std::int32_t>::min());
 }
@@ -1009,6 +1013,112 @@ TEST(FaultInjection, DriveNoticesTheHostHeartbeatStopping) {
 
 // ---------------------------------------------------------------------------------------------
 
+// --- PDOs as a real drive has them (drive_pdos.hpp) ------------------------------------------
+
+DriveConfig factory_drive(std::uint8_t node) {
+  DriveConfig config;
+  config.node_id = node;  // pdo_map = factory: as shipped, not the controller's map
+  return config;
+}
+
+TEST(PdoConfiguration, AFactoryDriveStartsWithAMapUnlikeTheControllers) {
+  Bench bench({factory_drive(3)});
+  std::uint32_t v = 0;
+  ASSERT_EQ(bench.read(3, 0x1600, 0, &v), SdoStatus::done);
+  EXPECT_EQ(v, 1u);  // RPDO1: controlword only
+  ASSERT_EQ(bench.read(3, 0x1A00, 0, &v), SdoStatus::done);
+  EXPECT_EQ(v, 1u);  // TPDO1: statusword only
+  ASSERT_EQ(bench.read(3, 0x1800, 2, &v), SdoStatus::done);
+  EXPECT_EQ(v, 255u);  // on change, not on SYNC
+  bench.send(nmt_frame(NmtCommand::start, 0));
+  bench.step();
+  // Our RPDO1 (controlword + target) is longer than its mapping: taken; SYNC gets no TPDO1 with
+  // a position.
+  bench.send(make_frame(cob::sync, {}));
+  for (const CanFrame& f : bench.step()) EXPECT_FALSE(f.id == cob::tpdo(1, 3) && f.dlc >= 6);
+}
+
+TEST(PdoConfiguration, TheMappingChangesOnlyInTheOrderCiA301Prescribes) {
+  Bench bench({factory_drive(3)});
+  // A valid PDO keeps its mapping.
+  EXPECT_EQ(bench.write(3, 0x1600, 0, 0, 1), SdoStatus::aborted);
+  EXPECT_EQ(bench.abort_code(3), sdo_abort::parameter_incompatibility);
+  ASSERT_EQ(bench.write(3, 0x1400, 1, 0x80000203, 4), SdoStatus::done);
+  // Entries only while sub 0 is 0.
+  EXPECT_EQ(bench.write(3, 0x1600, 1, 0x60400010, 4), SdoStatus::aborted);
+  ASSERT_EQ(bench.write(3, 0x1600, 0, 0, 1), SdoStatus::done);
+  ASSERT_EQ(bench.write(3, 0x1600, 1, 0x60400010, 4), SdoStatus::done);
+  // Not mappable, and the wrong length.
+  EXPECT_EQ(bench.write(3, 0x1600, 2, 0x60FF0020, 4), SdoStatus::aborted);
+  EXPECT_EQ(bench.abort_code(3), sdo_abort::cannot_map);
+  EXPECT_EQ(bench.write(3, 0x1600, 2, 0x607A0010, 4), SdoStatus::aborted);
+  ASSERT_EQ(bench.write(3, 0x1600, 2, 0x607A0020, 4), SdoStatus::done);
+  ASSERT_EQ(bench.write(3, 0x1600, 0, 2, 1), SdoStatus::done);
+  // A valid PDO keeps its CAN-ID; sub 0 of the communication parameter is read-only.
+  ASSERT_EQ(bench.write(3, 0x1400, 1, 0x203, 4), SdoStatus::done);
+  EXPECT_EQ(bench.write(3, 0x1400, 1, 0x303, 4), SdoStatus::aborted);
+  EXPECT_EQ(bench.abort_code(3), sdo_abort::value_range);
+  EXPECT_EQ(bench.write(3, 0x1400, 0, 5, 1), SdoStatus::aborted);
+  EXPECT_EQ(bench.abort_code(3), sdo_abort::read_only);
+  // A TPDO's transmission type 241..251 is reserved.
+  EXPECT_EQ(bench.write(3, 0x1800, 2, 245, 1), SdoStatus::aborted);
+}
+
+TEST(PdoConfiguration, AnRpdoShorterThanItsMappingIsRefusedWithAnEmcy) {
+  Bench bench({factory_drive(3)});
+  // RPDO3 as shipped: controlword + target position, 6 bytes.
+  bench.send(nmt_frame(NmtCommand::start, 0));
+  bench.step();
+  bench.send(make_frame(cob::rpdo(3, 3), {0x06, 0x00}));
+  bench.step();
+  const std::vector<Emcy> emcys = bench.emcys(3);
+  ASSERT_EQ(emcys.size(), 1u);
+  EXPECT_EQ(emcys[0].error_code, emcy_code::pdo_length_error);
+  EXPECT_EQ(bench.drive(3).controlword(), 0);  // not processed
+  bench.send(make_frame(cob::rpdo(3, 3), {0x06, 0x00, 0x10, 0x00, 0x00, 0x00}));
+  bench.step();
+  EXPECT_EQ(bench.drive(3).controlword(), 0x06);
+  EXPECT_EQ(bench.drive(3).target_position_object(), 16);
+}
+
+TEST(PdoConfiguration, ATpdoGoesOutOnEveryNthSyncOrWhenItsDataChange) {
+  Bench bench({factory_drive(3)});
+  ASSERT_EQ(bench.write(3, 0x1802, 2, 2, 1), SdoStatus::done);  // TPDO3: every 2nd SYNC
+  ASSERT_EQ(bench.write(3, 0x1802, 1, 0x383, 4), SdoStatus::done);
+  ASSERT_EQ(bench.write(3, 0x1801, 1, 0x80000283, 4), SdoStatus::done);
+  bench.send(nmt_frame(NmtCommand::start, 0));
+  bench.step();
+  bench.received.clear();
+  for (int k = 0; k < 4; ++k) {
+    bench.send(make_frame(cob::sync, {}));
+    bench.step();
+  }
+  EXPECT_EQ(bench.frames_with_id(0x383).size(), 2u);
+  EXPECT_EQ(bench.frames_with_id(0x383)[0].dlc, 6);
+  // TPDO1 (statusword, type 255): once after NMT start, then on each change only.
+  EXPECT_EQ(bench.frames_with_id(0x183).size(), 0u);  // sent at start, before clear()
+  bench.send(make_frame(cob::rpdo(1, 3), {0x06, 0x00}));
+  bench.step();
+  ASSERT_EQ(bench.frames_with_id(0x183).size(), 1u);
+  EXPECT_EQ(decode_statusword(get_u16(bench.frames_with_id(0x183)[0].data.data())),
+            DriveState::ready_to_switch_on);
+  EXPECT_TRUE(bench.frames_with_id(0x283).empty());  // disabled
+}
+
+TEST(PdoConfiguration, TheHeartbeatConsumerHasTwoEntriesThatMustWatchDifferentNodes) {
+  DriveConfig config = factory_drive(3);
+  config.other_consumer = 0x00200064;  // node 0x20 watched, as shipped
+  Bench bench({config});
+  std::uint32_t v = 0;
+  ASSERT_EQ(bench.read(3, 0x1016, 0, &v), SdoStatus::done);
+  EXPECT_EQ(v, 2u);
+  EXPECT_EQ(bench.read(3, 0x1016, 3, &v), SdoStatus::aborted);
+  EXPECT_EQ(bench.abort_code(3), sdo_abort::no_sub_index);
+  EXPECT_EQ(bench.write(3, 0x1016, 1, 0x00200064, 4), SdoStatus::aborted);
+  EXPECT_EQ(bench.abort_code(3), sdo_abort::parameter_incompatibility);
+  EXPECT_EQ(bench.write(3, 0x1016, 1, 0x007F00FA, 4), SdoStatus::done);
+}
+
 TEST(DriveNetwork, RejectsBadNodeIds) {
   const auto make = [](std::vector<DriveConfig> configs) { return DriveNetwork(configs); };
   EXPECT_THROW(make({drive_config(0)}), std::invalid_argument);
@@ -1033,7 +1143,7 @@ TEST(DriveNetwork, SmallCollectBuffersLoseNothing) {
 }
 
 TEST(NoAllocation, CyclicExchangeRunsWithoutTheHeap) {
-  DriveNetwork net = DriveNetwork::consecutive(1, 19);
+  DriveNetwork net = DriveNetwork::consecutive(1, 19, drive_config(1));
   std::array<CanFrame, 64> out{};
   std::int64_t now = 0;
   net.tick(now);

@@ -63,6 +63,37 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--realtime", action="store_true", help="with --simulate: run on the wall clock, drives in a thread"
     )
+    p.add_argument(
+        "--sdo-timeout-ms", type=_whole(1, 60_000), default=100, metavar="MS", help="SDO answer (default 100)"
+    )
+    p.add_argument(
+        "--pdo-timeout-ms",
+        type=_whole(2, 60_000),
+        metavar="MS",
+        help="TPDO silence and set-point acknowledge (default 100 or 10 SYNC periods)",
+    )
+    p.add_argument(
+        "--step-margin-ms",
+        type=_whole(0, 600_000),
+        default=100,
+        metavar="MS",
+        help="step deadline beyond duration + tolerance + 10%% (default 100)",
+    )
+    p.add_argument(
+        "--heartbeat-ms",
+        type=_whole(10, 10_000),
+        default=100,
+        metavar="MS",
+        help="heartbeat period of the host and of every drive (default 100)",
+    )
+    p.add_argument(
+        "--eds",
+        action="append",
+        default=[],
+        metavar="NODE=FILE",
+        help="the EDS / DCF of the drive at NODE: only objects it has are written (repeatable); "
+        "drives without one are probed by SDO",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(run=_cmd_run)
     return p
@@ -158,7 +189,21 @@ def _cmd_run(args) -> int:
     except PlanFileError as exc:
         print(f"serpentine run: error: {exc}", file=sys.stderr)
         return _EXIT_SETUP
-    config = scan.default_config(sync_ms=args.sync_ms, approach=args.approach, steps=args.steps)
+    config = scan.default_config(
+        sync_ms=args.sync_ms,
+        approach=args.approach,
+        steps=args.steps,
+        sdo_timeout_ms=args.sdo_timeout_ms,
+        pdo_timeout_ms=args.pdo_timeout_ms,
+        step_margin_ms=args.step_margin_ms,
+        heartbeat_ms=args.heartbeat_ms,
+    )
+    try:
+        eds = dict(scan.parse_eds_option(text) for text in args.eds)
+        drives = scan.drive_setups(eds)
+    except ValueError as exc:
+        print(f"serpentine run: error: --eds: {exc}", file=sys.stderr)
+        return 2 if "NODE" in str(exc) else _EXIT_SETUP
 
     network = bus = None
     try:
@@ -195,6 +240,7 @@ def _cmd_run(args) -> int:
                 progress=None if bar is None else bar.update,
                 record_frames=args.log is not None,
                 simulated=args.simulate,
+                drives=drives,
             )
         except (PlanFileError, ValueError, scan.HistoryError) as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "serpentine/canopen/drive_network.hpp"
+#include "serpentine/canopen/object_dictionary.hpp"
 #include "sha256.hpp"
 #include "timing.hpp"
 
@@ -28,7 +29,7 @@ constexpr const char* version_text = "serpentine-can 0.1.0";
 
 constexpr const char* usage_text = R"(usage:
   serpentine-can run PLAN (--bus BUS | --dry-run OUT.log) [--history FILE] [--rt] [--approach]
-                 [--steps N] [--cycle-us US] [--sync-ms MS]
+                 [--steps N] [--cycle-us US] [--sync-ms MS] [--eds NODE=FILE ...]
   serpentine-can retract --history FILE (--bus BUS | --dry-run OUT.log) [--rt] [--cycle-us US] [--sync-ms MS]
   serpentine-can check PLAN
 
@@ -48,6 +49,9 @@ backwards to the start.
   --rt              mlockall and SCHED_FIFO (refusals are reported, the run goes on)
   --approach        move to the plan's start first instead of requiring the drives to be there
   --steps N         run steps 0..N-1 only
+  --eds NODE=FILE   the EDS / DCF of the drive at NODE (repeatable): only objects it lists are
+                    written, optional ones it lacks are skipped, a missing required one refuses;
+                    drives without one are probed by SDO
   --cycle-us US     loop period, default 1000 (at most a quarter of --heartbeat-ms)
   --sync-ms MS      SYNC (and TPDO1) period, default 10 (at most --heartbeat-ms)
   --heartbeat-ms MS heartbeat period of the host and of every drive, default 100 (a drive is
@@ -72,6 +76,7 @@ struct Options {
   long steps = -1, cycle_us = 1000, sync_ms = 10;
   long heartbeat_ms = 100, sdo_timeout_ms = 100, pdo_timeout_ms = -1, step_margin_ms = 100,
        tx_deadline_ms = 50;
+  std::vector<std::pair<long, std::string>> eds;  ///< --eds NODE=FILE
 };
 
 bool parse_long(const char* text, long lo, long hi, long& out) {
@@ -121,9 +126,20 @@ int parse(int argc, char** argv, Options& o) {
     } else if (arg == "--bus" || arg == "--history" || arg == "--dry-run" || arg == "--steps" ||
                arg == "--cycle-us" || arg == "--sync-ms" || arg == "--heartbeat-ms" ||
                arg == "--sdo-timeout-ms" || arg == "--pdo-timeout-ms" || arg == "--step-margin-ms" ||
-               arg == "--tx-deadline-ms") {
+               arg == "--tx-deadline-ms" || arg == "--eds") {
       const char* v = value(arg.c_str());
       if (!v) return usage_error(arg + ": expected a value");
+      if (arg == "--eds") {
+        const std::string text = v;
+        const std::size_t eq = text.find('=');
+        long node = 0;
+        if (eq == std::string::npos || eq + 1 == text.size())
+          return usage_error("--eds " + text + ": expected NODE=FILE (e.g. 5=drive.eds)");
+        if (!parse_long(text.substr(0, eq).c_str(), 1, 127, node))
+          return usage_error("--eds " + text + ": NODE: expected a node id 1..127");
+        o.eds.emplace_back(node, text.substr(eq + 1));
+        continue;
+      }
       if (arg == "--bus") o.bus = v;
       if (arg == "--history") o.history = v;
       if (arg == "--dry-run") o.dry_run = v;
@@ -201,6 +217,27 @@ bool load_plan(const std::string& path, std::string& text, Plan& plan) {
   if (!e.ok()) {
     say("%s: %s", path.c_str(), e.what().c_str());
     return false;
+  }
+  return true;
+}
+
+// The drive setups of the --eds options into `c`; prints why not.
+bool load_drives(const Options& o, ControllerConfig& c) {
+  for (const auto& [node, path] : o.eds) {
+    std::string text, error;
+    if (!read_file(path, text, error)) {
+      say("--eds %ld=%s: %s", node, path.c_str(), error.c_str());
+      return false;
+    }
+    canopen::DriveSetup setup;
+    setup.node = static_cast<std::uint8_t>(node);
+    try {
+      setup.objects = canopen::parse_eds(text, path);
+    } catch (const std::invalid_argument& e) {
+      say("--eds: %s", e.what());
+      return false;
+    }
+    c.drives.push_back(std::move(setup));
   }
   return true;
 }
@@ -405,7 +442,8 @@ int command_run(const Options& o) {
   std::string text;
   Plan plan;
   if (!load_plan(o.plan, text, plan)) return exit_code::error;
-  const ControllerConfig config = controller_config(o);
+  ControllerConfig config = controller_config(o);
+  if (!load_drives(o, config)) return exit_code::error;
   std::unique_ptr<History> history;
   std::string error;
   if (!o.history.empty()) {
@@ -498,6 +536,7 @@ int command_retract(const Options& o) {
   say("retract: the history holds steps %d..%d (%zu rows) of %s", rows.front().step, rows.back().step,
       rows.size(), history->meta("plan_path").c_str());
   ControllerConfig config = controller_config(o);
+  if (!load_drives(o, config)) return exit_code::error;
   config.approach_start = true;  // to the last recorded step, from the segment it stopped on:
   RetractEnvelope envelope(plan, rows.back().step, std::max(config.start_window, config.target_window));
   history->log_event("retract", rows.back().step, "from step " + std::to_string(rows.back().step));

@@ -330,6 +330,13 @@ void LoopObserver::step_completed(int step, std::int64_t now_ns) noexcept {
   recorder_.submit(step, now_ns);
 }
 
+void LoopObserver::note(const canopen::DriveNote& note) noexcept {
+  if (canopen::note_is_routine(note)) return;
+  char text[256];
+  canopen::describe_note(note, text, sizeof text);  // the bring-up, before any step: printing is fine
+  say("note: %s", text);
+}
+
 // ---------------------------------------------------------------------------------------------
 
 void Loop::flush(std::int64_t now_ns, std::int64_t deadline_ns, LoopReport& report) noexcept {

@@ -176,6 +176,8 @@ class LoopObserver final : public canopen::ControllerObserver {
   LoopObserver(StepRecorder& recorder, int steps);
   void attach(const canopen::Controller& controller) noexcept { controller_ = &controller; }
   void step_completed(int step, std::int64_t now_ns) noexcept override;
+  /// A bring-up note (a skipped object, the error register, ...): printed on stderr.
+  void note(const canopen::DriveNote& note) noexcept override;
   const std::vector<std::uint64_t>& sent() const noexcept { return sent_; }
   const std::vector<std::uint64_t>& received() const noexcept { return received_; }
 

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "serpentine/canopen/bring_up.hpp"
 #include "serpentine/canopen/cia402.hpp"
 #include "serpentine/canopen/controller.hpp"
 #include "serpentine/canopen/drive_network.hpp"
@@ -28,6 +29,10 @@
 #include "serpentine/canopen/sdo.hpp"
 
 namespace py = pybind11;
+
+namespace serpentine::python {
+void bind_bring_up(py::module_& m);  // bind_bring_up.cpp
+}
 
 namespace serpentine::python {
 
@@ -181,8 +186,9 @@ void bind_config(py::module_& m) {
                   long long profile_velocity, long long profile_acceleration, long long profile_deceleration,
                   long long max_profile_velocity, long long quick_stop_deceleration,
                   long long following_error_window, long long position_window, long long min_position_limit,
-                  long long max_position_limit, long long fault_reaction_ns) {
+                  long long max_position_limit, long long fault_reaction_ns, co::PdoMap pdo_map) {
         co::DriveConfig c;
+        c.pdo_map = pdo_map;
         c.node_id = checked<std::uint8_t>("node_id", node_id, 1, co::max_node_id);
         c.device_type = checked<std::uint32_t>("device_type", device_type, 0, u32_max);
         c.heartbeat_producer_ms =
@@ -218,6 +224,7 @@ void bind_config(py::module_& m) {
       py::arg("quick_stop_deceleration") = 10'000'000, py::arg("following_error_window") = 10'000,
       py::arg("position_window") = 0, py::arg("min_position_limit") = i32_min,
       py::arg("max_position_limit") = i32_max, py::arg("fault_reaction_ns") = 1'000'000,
+      py::arg("pdo_map") = co::PdoMap::factory,
       "A drive configuration; every field is a keyword, checked against its CANopen range.");
   config_field(cls, "node_id", &co::DriveConfig::node_id, 1, co::max_node_id, "CANopen node id, 1..127.");
   config_field(cls, "device_type", &co::DriveConfig::device_type, 0, u32_max,
@@ -254,6 +261,32 @@ void bind_config(py::module_& m) {
             checked<std::int64_t>("fault_reaction_ns", v, 0, std::numeric_limits<std::int64_t>::max());
       },
       "Time spent in fault reaction active, ns.");
+  config_field(cls, "consumer_entries", &co::DriveConfig::consumer_entries, 1, 4, "0x1016:0, 1..4.");
+  config_field(cls, "other_consumer", &co::DriveConfig::other_consumer, 0, 0xFFFFFF,
+               "0x1016:2 at power-on (another node watched): node << 16 | ms.");
+  config_field(cls, "supported_modes", &co::DriveConfig::supported_modes, 0, u32_max,
+               "0x6502; bit 0 = profile position.");
+  config_field(cls, "mode_switch_ns", &co::DriveConfig::mode_switch_ns, 0,
+               std::numeric_limits<std::int64_t>::max(), "0x6061 follows 0x6060 this much later, ns.");
+  cls.def_readwrite("pdo_map", &co::DriveConfig::pdo_map,
+                    "The PDOs it starts with (PdoMap.factory: as shipped).");
+  cls.def_property(
+      "absent_objects",
+      [](const co::DriveConfig& c) {
+        std::vector<int> out;
+        for (const std::uint16_t index : c.absent_objects)
+          if (index) out.push_back(index);
+        return out;
+      },
+      [](co::DriveConfig& c, const std::vector<long long>& indices) {
+        if (indices.size() > c.absent_objects.size())
+          throw py::value_error("absent_objects: at most " + std::to_string(c.absent_objects.size()) +
+                                " objects");
+        c.absent_objects.fill(0);
+        for (std::size_t k = 0; k < indices.size(); ++k)
+          c.absent_objects[k] = checked<std::uint16_t>("absent_objects", indices[k], 1, 0xFFFF);
+      },
+      "Objects this drive lacks (it answers abort 0x06020000), e.g. [0x607F, 0x605A].");
   cls.def("__copy__", [](const co::DriveConfig& c) { return c; });
   cls.def(
       "__deepcopy__", [](const co::DriveConfig& c, const py::dict&) { return c; }, py::arg("memo"));
@@ -271,11 +304,12 @@ void bind_config(py::module_& m) {
 /// Python from inside the controller's noexcept members would turn a Python exception into
 /// std::terminate.
 struct ControllerEvent {
-  enum class Kind : std::uint8_t { step_completed, fault_raised, phase_changed };
+  enum class Kind : std::uint8_t { step_completed, fault_raised, phase_changed, note };
   Kind kind;
   std::int64_t time_ns;
   int step;
   co::ControllerPhase phase;
+  co::DriveNote note{};
 };
 
 class EventRecorder final : public co::ControllerObserver {
@@ -289,6 +323,9 @@ class EventRecorder final : public co::ControllerObserver {
   }
   void phase_changed(co::ControllerPhase phase, std::int64_t now_ns) noexcept override {
     push({ControllerEvent::Kind::phase_changed, now_ns, -1, phase});
+  }
+  void note(const co::DriveNote& n) noexcept override {
+    push({ControllerEvent::Kind::note, n.time_ns, -1, co::ControllerPhase::configuring, n});
   }
 
  private:
@@ -520,6 +557,15 @@ void bind_controller(py::module_& m) {
       "last_step", [](const co::ControllerConfig& c) { return c.last_step; },
       [](co::ControllerConfig& c, long long v) { c.last_step = checked<int>("last_step", v, -1, i32_max); },
       "Run steps 0..last_step (-1: all).");
+  controller_field(cfg, "mode_timeout_ns", &co::ControllerConfig::mode_timeout_ns, 0, i64_max,
+                   "0x6061 polled until it shows profile position, this long.");
+  controller_field(cfg, "quick_stop_option", &co::ControllerConfig::quick_stop_option, 0, 7,
+                   "0x605A written at bring-up (2: quick stop ramp, then switch on disabled).");
+  cfg.def_readwrite("quick_stop_deceleration_factor", &co::ControllerConfig::quick_stop_deceleration_factor,
+                    "0x6085 = this x the drive's max acceleration.");
+  cfg.def_readwrite(
+      "drives", &co::ControllerConfig::drives,
+      "DriveSetup per node (PDO layout, objects from an EDS); other nodes: default PDOs, probed.");
   cfg.def("validation_error", &co::ControllerConfig::validation_error,
           "Empty when usable, else what is wrong.");
   cfg.def("__copy__", [](const co::ControllerConfig& c) { return c; });
@@ -530,14 +576,30 @@ void bind_controller(py::module_& m) {
   py::enum_<ControllerEvent::Kind>(event, "Kind")
       .value("step_completed", ControllerEvent::Kind::step_completed)
       .value("fault_raised", ControllerEvent::Kind::fault_raised)
-      .value("phase_changed", ControllerEvent::Kind::phase_changed);
+      .value("phase_changed", ControllerEvent::Kind::phase_changed)
+      .value("note", ControllerEvent::Kind::note);
   event.def_readonly("kind", &ControllerEvent::kind)
       .def_readonly("time_ns", &ControllerEvent::time_ns)
       .def_readonly("step", &ControllerEvent::step, "step_completed: the step; fault_raised: the step run.")
       .def_readonly("phase", &ControllerEvent::phase, "phase_changed: the new phase.")
+      .def_property_readonly(
+          "text",
+          [](const ControllerEvent& e) {
+            if (e.kind != ControllerEvent::Kind::note) return std::string();
+            char text[256];
+            co::describe_note(e.note, text, sizeof text);
+            return std::string(text);
+          },
+          "note: what the bring-up found, in words (bring_up.hpp).")
+      .def_property_readonly(
+          "node", [](const ControllerEvent& e) { return e.note.node; }, "note: the node.")
+      .def_property_readonly(
+          "routine", [](const ControllerEvent& e) { return co::note_is_routine(e.note); },
+          "note: what a healthy bring-up always says (a PDO written, a zero error register).")
       .def("__repr__", [](const ControllerEvent& e) {
         const char* kind = e.kind == ControllerEvent::Kind::step_completed ? "step_completed"
                            : e.kind == ControllerEvent::Kind::fault_raised ? "fault_raised"
+                           : e.kind == ControllerEvent::Kind::note         ? "note"
                                                                            : "phase_changed";
         return std::string("ControllerEvent(") + kind + ", step " + std::to_string(e.step) + ", " +
                co::phase_name(e.phase) + ", " + std::to_string(e.time_ns) + " ns)";
@@ -659,6 +721,13 @@ void bind_controller(py::module_& m) {
           },
           py::arg("axis"), "The last controlword sent to an axis.")
       .def(
+          "consumer_sub",
+          [](ControllerHandle& h, long long a) {
+            check_axis(h.get(), a);
+            return h.get().consumer_sub(static_cast<int>(a));
+          },
+          py::arg("axis"), "The 0x1016 sub-index our heartbeat entry went to (0: none).")
+      .def(
           "node",
           [](ControllerHandle& h, long long a) {
             check_axis(h.get(), a);
@@ -686,6 +755,7 @@ void bind_canopen(py::module_& parent) {
       "canopen",
       "The sans-IO CANopen core: CAN frames, candump text, CiA 301 / CiA 402 codecs, and a CiA 402 drive\n"
       "simulator with fault injection. Times are ints of monotonic nanoseconds chosen by the caller.");
+  bind_bring_up(m);
 
   // --- enums ------------------------------------------------------------------------------------
   py::enum_<co::CobFunction>(m, "CobFunction", "What a COB id is, by the predefined connection set.")

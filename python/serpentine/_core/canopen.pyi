@@ -8,7 +8,123 @@ import numpy
 import numpy.typing
 import serpentine._core
 import typing
-__all__: list[str] = ['BusEvent', 'CONTROLWORD', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveSetPoint', 'DriveSimulator', 'DriveState', 'EMCY_CODE', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'MAX_NODE_ID', 'MAX_STANDARD_ID', 'NmtCommand', 'NmtMessage', 'NmtState', 'OBJECT', 'OUTBOX_CAPACITY', 'ParseError', 'ParsedFrame', 'RPDO1_LENGTH', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'SDO_DEFAULT_TIMEOUT_NS', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TPDO1_LENGTH', 'TxStatus', 'bus_event_is_fatal', 'bus_event_name', 'classify', 'cob_function_name', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'error_register_bits', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
+__all__: list[str] = ['BusEvent', 'CONTROLWORD', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'EMCY_CODE', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'MAX_NODE_ID', 'MAX_STANDARD_ID', 'NmtCommand', 'NmtMessage', 'NmtState', 'OBJECT', 'OUTBOX_CAPACITY', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'RPDO1_LENGTH', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'SDO_DEFAULT_TIMEOUT_NS', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TPDO1_LENGTH', 'TxStatus', 'bus_event_is_fatal', 'bus_event_name', 'classify', 'cob_function_name', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'error_register_bits', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
+class PdoLayout:
+    """
+    Which RPDO / TPDO of a drive the controller uses and how they are sent (pdo_config.hpp).
+    """
+    def __init__(self, *, rpdo: typing.SupportsInt | typing.SupportsIndex = 1, tpdo: typing.SupportsInt | typing.SupportsIndex = 1, rpdo_transmission: typing.SupportsInt | typing.SupportsIndex = 255, tpdo_transmission: typing.SupportsInt | typing.SupportsIndex = 1, disable_other_tpdos: bool = True) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def disable_other_tpdos(self) -> bool:
+        ...
+    @property
+    def rpdo(self) -> int:
+        ...
+    @property
+    def rpdo_transmission(self) -> int:
+        ...
+    @property
+    def tpdo(self) -> int:
+        ...
+    @property
+    def tpdo_transmission(self) -> int:
+        ...
+class DriveObjects:
+    """
+    The objects of a drive as its EDS / DCF lists them; DriveObjects() knows nothing (the bring-up probes by SDO).
+    """
+    @staticmethod
+    def from_entries(entries: collections.abc.Sequence[tuple[typing.SupportsInt | typing.SupportsIndex, typing.SupportsInt | typing.SupportsIndex, str]], source: str) -> DriveObjects:
+        """
+        From (index, sub, access) triples, access one of ro, wo, rw, rwr, rww, const.
+        """
+    def __init__(self) -> None:
+        ...
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def entries(self) -> list[tuple[int, int, str]]:
+        """
+        (index, sub, access) of every object, sorted.
+        """
+    def has(self, index: typing.SupportsInt | typing.SupportsIndex, sub: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        """
+        Whether the drive has it (always True when nothing is known).
+        """
+    @property
+    def known(self) -> bool:
+        ...
+    @property
+    def source(self) -> str:
+        ...
+class DriveSetup:
+    """
+    One drive as the bring-up sees it: node, PDO layout, objects.
+    """
+    def __init__(self, node: typing.SupportsInt | typing.SupportsIndex, pdo: PdoLayout = ..., objects: DriveObjects = ...) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def node(self) -> int:
+        ...
+    @property
+    def objects(self) -> DriveObjects:
+        ...
+    @property
+    def pdo(self) -> PdoLayout:
+        ...
+class PdoMap:
+    """
+    The PDOs a simulated drive starts with.
+    
+    Members:
+    
+      factory
+    
+      serpentine
+    """
+    __members__: typing.ClassVar[dict[str, PdoMap]]
+    factory: typing.ClassVar[PdoMap]
+    serpentine: typing.ClassVar[PdoMap]
+    @typing.overload
+    def __eq__(self, other: PdoMap) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: PdoMap) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class CobFunction:
     """
     What a COB id is, by the predefined connection set.
@@ -813,11 +929,27 @@ class DriveConfig:
         ...
     def __deepcopy__(self, memo: dict) -> DriveConfig:
         ...
-    def __init__(self, *, node_id: typing.SupportsInt | typing.SupportsIndex = 1, device_type: typing.SupportsInt | typing.SupportsIndex = 131474, heartbeat_producer_ms: typing.SupportsInt | typing.SupportsIndex = 0, consumer_heartbeat: typing.SupportsInt | typing.SupportsIndex = 0, mode_of_operation: typing.SupportsInt | typing.SupportsIndex = 0, initial_position: typing.SupportsInt | typing.SupportsIndex = 0, profile_velocity: typing.SupportsInt | typing.SupportsIndex = 100000, profile_acceleration: typing.SupportsInt | typing.SupportsIndex = 1000000, profile_deceleration: typing.SupportsInt | typing.SupportsIndex = 1000000, max_profile_velocity: typing.SupportsInt | typing.SupportsIndex = 10000000, quick_stop_deceleration: typing.SupportsInt | typing.SupportsIndex = 10000000, following_error_window: typing.SupportsInt | typing.SupportsIndex = 10000, position_window: typing.SupportsInt | typing.SupportsIndex = 0, min_position_limit: typing.SupportsInt | typing.SupportsIndex = -2147483648, max_position_limit: typing.SupportsInt | typing.SupportsIndex = 2147483647, fault_reaction_ns: typing.SupportsInt | typing.SupportsIndex = 1000000) -> None:
+    def __init__(self, *, node_id: typing.SupportsInt | typing.SupportsIndex = 1, device_type: typing.SupportsInt | typing.SupportsIndex = 131474, heartbeat_producer_ms: typing.SupportsInt | typing.SupportsIndex = 0, consumer_heartbeat: typing.SupportsInt | typing.SupportsIndex = 0, mode_of_operation: typing.SupportsInt | typing.SupportsIndex = 0, initial_position: typing.SupportsInt | typing.SupportsIndex = 0, profile_velocity: typing.SupportsInt | typing.SupportsIndex = 100000, profile_acceleration: typing.SupportsInt | typing.SupportsIndex = 1000000, profile_deceleration: typing.SupportsInt | typing.SupportsIndex = 1000000, max_profile_velocity: typing.SupportsInt | typing.SupportsIndex = 10000000, quick_stop_deceleration: typing.SupportsInt | typing.SupportsIndex = 10000000, following_error_window: typing.SupportsInt | typing.SupportsIndex = 10000, position_window: typing.SupportsInt | typing.SupportsIndex = 0, min_position_limit: typing.SupportsInt | typing.SupportsIndex = -2147483648, max_position_limit: typing.SupportsInt | typing.SupportsIndex = 2147483647, fault_reaction_ns: typing.SupportsInt | typing.SupportsIndex = 1000000, pdo_map: PdoMap = ...) -> None:
         """
         A drive configuration; every field is a keyword, checked against its CANopen range.
         """
     def __repr__(self) -> str:
+        ...
+    @property
+    def absent_objects(self) -> list[int]:
+        """
+        Objects this drive lacks (it answers abort 0x06020000), e.g. [0x607F, 0x605A].
+        """
+    @absent_objects.setter
+    def absent_objects(self, arg1: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def consumer_entries(self) -> int:
+        """
+        0x1016:0, 1..4.
+        """
+    @consumer_entries.setter
+    def consumer_entries(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def consumer_heartbeat(self) -> int:
@@ -900,12 +1032,36 @@ class DriveConfig:
     def mode_of_operation(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def mode_switch_ns(self) -> int:
+        """
+        0x6061 follows 0x6060 this much later, ns.
+        """
+    @mode_switch_ns.setter
+    def mode_switch_ns(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def node_id(self) -> int:
         """
         CANopen node id, 1..127.
         """
     @node_id.setter
     def node_id(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def other_consumer(self) -> int:
+        """
+        0x1016:2 at power-on (another node watched): node << 16 | ms.
+        """
+    @other_consumer.setter
+    def other_consumer(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pdo_map(self) -> PdoMap:
+        """
+        The PDOs it starts with (PdoMap.factory: as shipped).
+        """
+    @pdo_map.setter
+    def pdo_map(self, arg0: PdoMap) -> None:
         ...
     @property
     def position_window(self) -> int:
@@ -946,6 +1102,14 @@ class DriveConfig:
         """
     @quick_stop_deceleration.setter
     def quick_stop_deceleration(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def supported_modes(self) -> int:
+        """
+        0x6502; bit 0 = profile position.
+        """
+    @supported_modes.setter
+    def supported_modes(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
 class DriveCounters:
     """
@@ -1721,6 +1885,14 @@ class ControllerConfig:
     def drive_heartbeat_ms(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def drives(self) -> list[DriveSetup]:
+        """
+        DriveSetup per node (PDO layout, objects from an EDS); other nodes: default PDOs, probed.
+        """
+    @drives.setter
+    def drives(self, arg0: collections.abc.Sequence[DriveSetup]) -> None:
+        ...
+    @property
     def hold_after_step(self) -> bool:
         """
         Wait for step_recorded(k) before step k + 1.
@@ -1753,12 +1925,36 @@ class ControllerConfig:
     def last_step(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def mode_timeout_ns(self) -> int:
+        """
+        0x6061 polled until it shows profile position, this long.
+        """
+    @mode_timeout_ns.setter
+    def mode_timeout_ns(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def pdo_timeout_ns(self) -> int:
         """
         TPDO1 silence while SYNCs go out.
         """
     @pdo_timeout_ns.setter
     def pdo_timeout_ns(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def quick_stop_deceleration_factor(self) -> float:
+        """
+        0x6085 = this x the drive's max acceleration.
+        """
+    @quick_stop_deceleration_factor.setter
+    def quick_stop_deceleration_factor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def quick_stop_option(self) -> int:
+        """
+        0x605A written at bring-up (2: quick stop ramp, then switch on disabled).
+        """
+    @quick_stop_option.setter
+    def quick_stop_option(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def record_timeout_ns(self) -> int:
@@ -1869,9 +2065,12 @@ class ControllerEvent:
           fault_raised
         
           phase_changed
+        
+          note
         """
         __members__: typing.ClassVar[dict[str, ControllerEvent.Kind]]
         fault_raised: typing.ClassVar[ControllerEvent.Kind]
+        note: typing.ClassVar[ControllerEvent.Kind]
         phase_changed: typing.ClassVar[ControllerEvent.Kind]
         step_completed: typing.ClassVar[ControllerEvent.Kind]
         @typing.overload
@@ -1914,14 +2113,29 @@ class ControllerEvent:
     def kind(self) -> ControllerEvent.Kind:
         ...
     @property
+    def node(self) -> int:
+        """
+        note: the node.
+        """
+    @property
     def phase(self) -> ControllerPhase:
         """
         phase_changed: the new phase.
         """
     @property
+    def routine(self) -> bool:
+        """
+        note: what a healthy bring-up always says (a PDO written, a zero error register).
+        """
+    @property
     def step(self) -> int:
         """
         step_completed: the step; fault_raised: the step run.
+        """
+    @property
+    def text(self) -> str:
+        """
+        note: what the bring-up found, in words (bring_up.hpp).
         """
     @property
     def time_ns(self) -> int:
@@ -1940,6 +2154,10 @@ class Controller:
     def bus_event(self, event: BusEvent, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
         An event of the bus backend (error frame, connection closed).
+        """
+    def consumer_sub(self, axis: typing.SupportsInt | typing.SupportsIndex) -> int:
+        """
+        The 0x1016 sub-index our heartbeat entry went to (0: none).
         """
     def controlword(self, axis: typing.SupportsInt | typing.SupportsIndex) -> int:
         """
@@ -2172,6 +2390,10 @@ def parse_candump(line: str) -> ParsedFrame:
     Parses one candump line, in the log layout '(t) can0 601#2F60...' or the screen layout
     'can0  601   [8]  2F 60 ...', each with or without a leading '(t)'. Never raises: see .ok,
     .error, .message and .column.
+    """
+def parse_eds(text: str, source: str = 'EDS') -> DriveObjects:
+    """
+    The objects of an EDS / DCF text (the C++ reader serpentine-can uses); ValueError naming the line.
     """
 def phase_name(phase: ControllerPhase) -> str:
     ...

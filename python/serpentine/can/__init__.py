@@ -22,6 +22,7 @@ Modules: :mod:`~serpentine.can.runner` (PlanRunner, run_plan), :mod:`~serpentine
 """
 
 from .._core import canopen as core
+from .drives import DriveObjects, DriveSetup, PdoLayout, drive_objects, drive_setups, parse_eds_option
 from .frames import CanFrame, UnsupportedFrame, from_message, open_bus, parse_bus_spec, to_message
 from .history import History, HistoryError, HistoryRow
 from .logs import (
@@ -53,6 +54,12 @@ from .runner import (
 )
 
 __all__ = [
+    "DriveObjects",
+    "DriveSetup",
+    "PdoLayout",
+    "drive_objects",
+    "drive_setups",
+    "parse_eds_option",
     "core",
     "CanFrame",
     "UnsupportedFrame",

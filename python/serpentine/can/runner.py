@@ -66,20 +66,44 @@ _NEW_SET_POINT = 0x10
 
 
 def default_config(
-    *, sync_ms: int = 10, approach: bool = False, steps: int | None = None
+    *,
+    sync_ms: int = 10,
+    approach: bool = False,
+    steps: int | None = None,
+    sdo_timeout_ms: int = 100,
+    pdo_timeout_ms: int | None = None,
+    step_margin_ms: int = 100,
+    heartbeat_ms: int = 100,
 ) -> ControllerConfig:
     """The configuration serpentine-can runs with: SYNC every ``sync_ms`` ms, PDO and set-point
     timeouts of at least 10 SYNC periods, every step held until it is recorded (or, without a
     history, for one cycle), ``approach`` to move to the plan's start first, ``steps`` to run
-    steps 0..steps-1 only."""
+    steps 0..steps-1 only; ``sdo_timeout_ms``, ``pdo_timeout_ms`` (TPDO silence and set-point
+    acknowledge; default 100 or 10 SYNC periods) and ``step_margin_ms`` as serpentine-can's
+    options of those names."""
     if not (isinstance(sync_ms, int) and 1 <= sync_ms <= 1000):
         raise ValueError(f"sync_ms: expected 1 .. 1000, got {sync_ms!r}")
     if steps is not None and not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps: expected a whole number >= 1, got {steps!r}")
+    for name, value, lo, hi in (
+        ("sdo_timeout_ms", sdo_timeout_ms, 1, 60_000),
+        ("pdo_timeout_ms", pdo_timeout_ms, 2, 60_000),
+        ("step_margin_ms", step_margin_ms, 0, 600_000),
+        ("heartbeat_ms", heartbeat_ms, 10, 10_000),
+    ):
+        if value is not None and not (isinstance(value, int) and lo <= value <= hi):
+            raise ValueError(f"{name}: expected {lo} .. {hi}, got {value!r}")
     c = ControllerConfig()
     c.sync_period_ns = sync_ms * 1_000_000
-    c.pdo_timeout_ns = max(c.pdo_timeout_ns, 10 * c.sync_period_ns)
-    c.set_point_timeout_ns = max(c.set_point_timeout_ns, 10 * c.sync_period_ns)
+    c.sdo_timeout_ns = sdo_timeout_ms * 1_000_000
+    c.step_margin_ns = step_margin_ms * 1_000_000
+    if pdo_timeout_ms is None:
+        c.pdo_timeout_ns = max(c.pdo_timeout_ns, 10 * c.sync_period_ns)
+    else:
+        c.pdo_timeout_ns = max(pdo_timeout_ms * 1_000_000, 2 * c.sync_period_ns)
+    c.host_heartbeat_ms = c.drive_heartbeat_ms = heartbeat_ms
+    c.drive_consumer_ms = heartbeat_ms * 5 // 2
+    c.set_point_timeout_ns = max(c.set_point_timeout_ns, 10 * c.sync_period_ns, c.pdo_timeout_ns)
     c.approach_start = bool(approach)
     c.hold_after_step = True
     c.last_step = -1 if steps is None else steps - 1
@@ -164,6 +188,10 @@ class RunResult:
     stats : ControllerStats
     history : str or None
         The history database written, if any.
+    notes : tuple of str
+        What the bring-up found that is not a fault, in words: optional objects a drive lacks
+        (skipped), a non-zero error register or error code, a full 0x1016 (the routine notes,
+        PDOs written and read back, where our consumer entry went: ``PlanRunner.bring_up_log``).
     """
 
     completed: bool
@@ -187,6 +215,7 @@ class RunResult:
     stats: object
     history: str | None = None
     history_error: str = ""
+    notes: tuple = ()
 
     @property
     def steps_completed(self) -> int:
@@ -226,6 +255,8 @@ class RunResult:
                     f"reaction           {reaction}; standstill {still} "
                     f"({self.axes_standing_still} of {self.axes} axes)"
                 )
+        for note in self.notes:
+            lines.append(f"bring-up note      {note}")
         if self.overruns:
             lines.append(f"cycle overruns     {self.overruns} of {self.cycles} cycles")
         if self.history:
@@ -470,6 +501,9 @@ class PlanRunner:
     handle_signals : bool
         While :meth:`run` runs in the main thread, SIGINT (Ctrl-C) and SIGTERM are an operator stop:
         every axis halts on its ramps and the run ends with exit code 130 / 143, as serpentine-can.
+    drives : list of DriveSetup, optional
+        Per node: the PDO layout and the objects its EDS lists (:func:`serpentine.can.drive_setups`);
+        other nodes get the default PDOs and are probed by SDO.
     """
 
     def __init__(
@@ -488,6 +522,7 @@ class PlanRunner:
         time_limit: float | None = None,
         handle_signals: bool = True,
         simulated: bool = False,
+        drives=None,
     ):
         self.simulated = simulated
         if isinstance(plan, _plan.Plan):
@@ -501,6 +536,8 @@ class PlanRunner:
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ValueError(f"period: expected a cycle time > 0 s, got {period!r}")
         self.config = default_config() if config is None else copy.copy(config)
+        if drives is not None:
+            self.config.drives = list(drives)
         self.history_path = None if history is None else str(history)
         if self.history_path is not None:
             self.config.hold_after_step = True
@@ -523,6 +560,8 @@ class PlanRunner:
         self.overruns = 0
         self.skipped_messages = 0
         self.bus_errors: list[str] = []
+        self.notes: list[str] = []  # what a person should read
+        self.bring_up_log: list[str] = []  # every note, routine ones too
         self._stop_reason: str | None = None
         self._signal = 0
         self._stop_requested = False
@@ -686,6 +725,11 @@ class PlanRunner:
     def _events(self, recorder, now: int) -> None:
         c = self.controller
         for e in c.events():
+            if e.kind == _Event.note:
+                self.bring_up_log.append(e.text)
+                if not e.routine:
+                    self.notes.append(e.text)
+                continue
             if e.kind == _Event.step_completed:
                 recorder.submit(e.step, e.time_ns)
             elif e.kind == _Event.fault_raised:
@@ -742,6 +786,7 @@ class PlanRunner:
             history=self.history_path,
             history_error=recorder.error,
             signal=self._signal,
+            notes=tuple(self.notes),
         )
 
     def sent_frames(self) -> list[tuple[int, CanFrame]]:

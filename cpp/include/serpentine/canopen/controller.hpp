@@ -7,12 +7,18 @@
 //
 // Sequence (every timeout is a ControllerConfig field):
 //   1. NMT "enter pre-operational" to all nodes, then per drive by expedited SDO, all drives in
-//      parallel: upload 0x1000 (must be a CiA 402 device), 0x6060 = 1 and its display 0x6061,
-//      software limits 0x607D:1/2 and max velocity 0x607F from the plan, profile velocity /
-//      acceleration / deceleration 0x6081/0x6083/0x6084 (the drive limits), the drive's
-//      heartbeat consumer 0x1016:1 (our node, `drive_consumer_ms`) and producer 0x1017. From the
+//      parallel (bring_up.hpp, object_dictionary.hpp, pdo_config.hpp): upload 0x1000 (must be a
+//      CiA 402 device); without an EDS upload the required objects (a missing one refuses, named);
+//      0x6502 (profile position must be supported), 0x1001 and 0x603F (reported); the RPDO and
+//      TPDO of the drive's PdoLayout written in CiA 301 order and read back; its other TPDOs
+//      disabled; 0x6060 = 1 with 0x6061 polled until it shows 1 (`mode_timeout_ns`); software
+//      limits 0x607D:1/2 and max velocity 0x607F from the plan, profile velocity / acceleration /
+//      deceleration 0x6081/0x6083/0x6084 (the drive limits), quick stop option 0x605A and
+//      deceleration 0x6085; 0x1016:0 and its entries read, our consumer entry (our node,
+//      `drive_consumer_ms`) written to a free sub-index; producer 0x1017. An optional object the
+//      drive lacks (its EDS, or abort 0x06020000 / 0x06090011) is skipped and noted. From the
 //      0x1017 confirmation on, that drive's heartbeat is watched (2.5 periods).
-//   2. NMT start; SYNC every `sync_period_ns`; TPDO1 (statusword, position) answers every SYNC.
+//   2. NMT start; SYNC every `sync_period_ns`; the TPDO (statusword, position) answers SYNCs.
 //   3. CiA 402 FSA by RPDO1, one command at a time per drive, each checked in a TPDO1 that
 //      answers a SYNC sent after the command: fault -> 0x00 -> 0x80, then 0x06 -> 0x07 -> 0x0F.
 //      A drive found already in operation enabled (a previous session) first gets 0x07, so that
@@ -31,7 +37,7 @@
 //      duration + end tolerance + margin, or the step overruns.
 //   6. "Step k completed" goes to the observer only then; with `hold_after_step` the next step
 //      waits for `step_recorded(k)` (the history row is durable).
-//   7. After the last step: the drives' heartbeat consumers are switched off (0x1016:1 = 0) and
+//   7. After the last step: the drives' heartbeat consumer entries are switched off (0x1016:n = 0) and
 //      NMT "enter pre-operational" stops the PDOs; the drives stay enabled at the last targets.
 //      The NMT command waits until every drive has sent a heartbeat after the last step was
 //      confirmed (the watch runs on), so that a producer lost during the last step is reported.
@@ -44,9 +50,10 @@
 // its standstill is read by SDO (0x6041, 0x6064). The controller then waits until every axis
 // reports standstill in what it observed after the reaction (out of operation enabled / quick
 // stop active, or an unchanged position in two TPDOs or two SDO reads, or halted with bit 10),
-// or rebooted (a boot-up: power stage off), or `stop_timeout_ns` passes. Before NMT start
+// or rebooted (a boot-up: power stage off), or `stop_timeout_ns` passes. A drive that sent an
+// EMCY is asked for 0x1001 and 0x603F meanwhile, and the answers go to the observer as notes. Before NMT start
 // nothing can move, so the reaction is none. If the bus cannot carry the reaction (TX full,
-// bus-off) the drives' own heartbeat consumers (0x1016:1, `drive_consumer_ms`) stop them when
+// bus-off) the drives' own heartbeat consumers (0x1016, `drive_consumer_ms`) stop them when
 // our heartbeat stops.
 //
 //   class               detected by
@@ -84,6 +91,7 @@
 #include <string>
 #include <vector>
 
+#include "serpentine/canopen/bring_up.hpp"
 #include "serpentine/canopen/cia402.hpp"
 #include "serpentine/canopen/emcy.hpp"
 #include "serpentine/canopen/frame.hpp"
@@ -386,6 +394,16 @@ inline std::size_t describe_fault(const Fault& f, char* out, std::size_t size) n
       else if (f.index == object::statusword)
         n = std::snprintf(out, size, "%s: %s: %s (statusword 0x%04X, state %s, %lld ms into the bring-up)",
                           name, who, f.detail, f.code, state_text(f.code), ms);
+      else if (f.value != 0)  // an SDO abort during the bring-up: `value` holds the abort code
+        n = std::snprintf(
+            out, size, "%s: %s: %s (0x%04X:%02X %s: %s, 0x%08llX)", name, who, f.detail, f.index, f.sub,
+            *object_name(f.index)      ? object_name(f.index)
+            : pdo_object_name(f.index) ? pdo_object_name(f.index)
+                                       : "",
+            sdo_abort_message(static_cast<std::uint32_t>(f.value)), static_cast<unsigned long long>(f.value));
+      else if (f.sub != 0 || pdo_object_name(f.index))
+        n = std::snprintf(out, size, "%s: %s: %s (0x%04X:%02X is 0x%X, expected 0x%X)", name, who, f.detail,
+                          f.index, f.sub, f.code, f.extra);
       else
         n = std::snprintf(out, size, "%s: %s: %s (0x%04X is 0x%X, expected 0x%X)", name, who, f.detail,
                           f.index, f.code, f.extra);
@@ -420,7 +438,7 @@ struct ControllerConfig {
   std::int64_t sync_period_ns = 10'000'000;           ///< SYNC, and so TPDO1 of every drive
   std::uint16_t host_heartbeat_ms = 100;              ///< our heartbeat period
   std::uint16_t drive_heartbeat_ms = 100;             ///< 0x1017 of every drive
-  std::uint16_t drive_consumer_ms = 250;              ///< 0x1016:1 of every drive: our heartbeat within
+  std::uint16_t drive_consumer_ms = 250;              ///< 0x1016:n of every drive: our heartbeat within
   std::int64_t settle_ns = 10'000'000;                ///< after NMT enter pre-operational
   std::int64_t sdo_timeout_ns = 100'000'000;          ///< per expedited transfer
   std::int64_t state_timeout_ns = 500'000'000;        ///< per FSA transition; also first TPDO1
@@ -437,8 +455,12 @@ struct ControllerConfig {
   bool approach_start = false;                        ///< move to step 0 instead of requiring it
   double approach_speed_fraction = 0.25;              ///< of the drive limits, for that move
   bool hold_after_step = false;                       ///< wait for step_recorded(k) before step k+1
-  bool disarm_at_end = true;                          ///< 0x1016:1 = 0 and NMT pre-op when done
+  bool disarm_at_end = true;                          ///< 0x1016:n = 0 and NMT pre-op when done
   int last_step = -1;                                 ///< run steps 0..last_step (-1: all)
+  std::int64_t mode_timeout_ns = 1'000'000'000;       ///< 0x6061 polled until it shows mode 1
+  std::uint16_t quick_stop_option = 2;                ///< 0x605A: quick stop ramp, then disabled
+  double quick_stop_deceleration_factor = 2.0;        ///< 0x6085 = this x the max acceleration
+  std::vector<DriveSetup> drives;                     ///< per node; others: default PDOs, probed
 
   /// Empty when usable, else what is wrong.
   std::string validation_error() const {
@@ -448,14 +470,23 @@ struct ControllerConfig {
     if (host_heartbeat_ms == 0 || drive_heartbeat_ms == 0) return bad("heartbeat", "expected > 0 ms");
     if (drive_consumer_ms < 2 * host_heartbeat_ms)
       return bad("drive_consumer_ms", "expected at least two host heartbeat periods");
-    for (const std::int64_t t : {sdo_timeout_ns, state_timeout_ns, bring_up_timeout_ns, pdo_timeout_ns,
-                                 set_point_timeout_ns, tx_deadline_ns, stop_timeout_ns, record_timeout_ns})
+    for (const std::int64_t t :
+         {sdo_timeout_ns, state_timeout_ns, bring_up_timeout_ns, pdo_timeout_ns, set_point_timeout_ns,
+          tx_deadline_ns, stop_timeout_ns, record_timeout_ns, mode_timeout_ns})
       if (t <= 0) return bad("timeouts", "expected > 0");
     if (pdo_timeout_ns <= sync_period_ns) return bad("pdo_timeout_ns", "expected more than one SYNC period");
     if (step_margin_ns < 0 || !(step_margin_fraction >= 0)) return bad("step margin", "expected >= 0");
     if (target_window < 0 || start_window < 0) return bad("windows", "expected >= 0 counts");
     if (!(approach_speed_fraction > 0 && approach_speed_fraction <= 1))
       return bad("approach_speed_fraction", "expected 0 < f <= 1");
+    if (!(quick_stop_deceleration_factor >= 1 && quick_stop_deceleration_factor <= 100))
+      return bad("quick_stop_deceleration_factor", "expected 1 .. 100");
+    for (const DriveSetup& d : drives) {
+      if (!valid_node_id(d.node))
+        return bad("drives", "node id expected 1..127, got " + std::to_string(d.node));
+      const std::string pdo = d.pdo.validation_error();
+      if (!pdo.empty()) return bad("drives", "node " + std::to_string(d.node) + ": " + pdo);
+    }
     return {};
   }
 };
@@ -467,6 +498,8 @@ class ControllerObserver {
   /// Every axis has reported target reached at the step's targets.
   virtual void step_completed(int step, std::int64_t now_ns) noexcept = 0;
   virtual void fault_raised(const Fault& fault) noexcept { (void)fault; }
+  /// Something of the bring-up a person should know that is not a fault (bring_up.hpp).
+  virtual void note(const DriveNote& note) noexcept { (void)note; }
   virtual void phase_changed(ControllerPhase phase, std::int64_t now_ns) noexcept {
     (void)phase;
     (void)now_ns;
@@ -518,6 +551,18 @@ class Controller {
       node_axis_[static_cast<std::size_t>(node)] = static_cast<std::int16_t>(a);
       axes_.emplace_back(static_cast<std::uint8_t>(node), config);
     }
+    for (const DriveSetup& d : config_.drives) {
+      const int a = node_axis_[d.node];
+      if (a < 0)
+        throw std::invalid_argument("drive setup for node " + std::to_string(d.node) +
+                                    ": no axis has that node");
+      AxisState& x = axes_[static_cast<std::size_t>(a)];
+      if (x.setup)
+        throw std::invalid_argument("drive setup for node " + std::to_string(d.node) + " given twice");
+      x.setup = &d;
+      x.layout = fit_pdo_layout(d.pdo, d.objects);
+      check_objects(a, d, x.layout);
+    }
     tx_.resize(static_cast<std::size_t>(8 * axes_count_ + 64));
     approach_limits_ = plan.limits;
     for (int a = 0; a < axes_count_; ++a) {
@@ -534,6 +579,27 @@ class Controller {
 
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
+
+  /// What the bring-up needs of a drive described by an EDS: the required objects and the PDOs
+  /// of its layout; throws std::invalid_argument naming the node, the object and the file.
+  void check_objects(int a, const DriveSetup& d, const PdoLayout& layout) const {
+    if (!d.objects.known) return;
+    const auto lacks = [&](std::uint16_t index, std::uint8_t sub, const char* what) {
+      char text[64];
+      std::snprintf(text, sizeof text, "0x%04X:%02X", index, sub);
+      throw std::invalid_argument("node " + std::to_string(d.node) + " (axis " + std::to_string(a) +
+                                  "): " + d.objects.source + " has no " + text + " (" + what +
+                                  "), which serpentine needs to run a plan");
+    };
+    for (const std::uint16_t index : required_objects)
+      if (!d.objects.find(index, 0)) lacks(index, 0, object_name(index));
+    for (const std::uint16_t index : {layout.rpdo_communication(), layout.tpdo_communication()})
+      for (const std::uint8_t sub : {1, 2})
+        if (!d.objects.find(index, sub)) lacks(index, sub, pdo_object_name(index));
+    for (const std::uint16_t index : {layout.rpdo_mapping(), layout.tpdo_mapping()})
+      for (const std::uint8_t sub : {0, 1, 2})
+        if (!d.objects.find(index, sub)) lacks(index, sub, pdo_object_name(index));
+  }
 
   // -------------------------------------------------------------------------------------------
   // Input.
@@ -565,7 +631,13 @@ class Controller {
         on_emcy(a, frame, now_ns);
         break;
       case CobFunction::tpdo1:
-        on_tpdo1(a, frame, now_ns);
+      case CobFunction::tpdo2:
+      case CobFunction::tpdo3:
+      case CobFunction::tpdo4:
+        if (frame.id == axes_[a].layout.tpdo_cob_id(axes_[a].node))
+          on_tpdo1(a, frame, now_ns);
+        else
+          ++stats_.ignored_frames;  // a TPDO of the drive the controller does not use
         break;
       case CobFunction::sdo_tx:
         ++stats_.sdo_responses_received;
@@ -685,6 +757,9 @@ class Controller {
           }
         break;
       case CobFunction::rpdo1:
+      case CobFunction::rpdo2:
+      case CobFunction::rpdo3:
+      case CobFunction::rpdo4:
         ++stats_.rpdos_sent;
         break;
       case CobFunction::sdo_rx:
@@ -754,6 +829,10 @@ class Controller {
   std::int32_t position(int axis) const noexcept { return axes_[axis].position; }
   std::uint16_t controlword(int axis) const noexcept { return axes_[axis].controlword; }
   std::uint8_t node(int axis) const noexcept { return axes_[axis].node; }
+  /// The heartbeat consumer sub-index of 0x1016 the bring-up chose (0: none).
+  std::uint8_t consumer_sub(int axis) const noexcept { return axes_[axis].consumer_sub; }
+  /// The PDO layout in use for an axis.
+  const PdoLayout& pdo_layout(int axis) const noexcept { return axes_[axis].layout; }
   /// Duration of the approach move (approach_start), s.
   double approach_duration() const noexcept { return approach_duration_; }
 
@@ -769,6 +848,14 @@ class Controller {
     reaction,         // the fault reaction by SDO (0x6040)
     poll_statusword,  // standstill by SDO: 0x6041
     poll_position,    // ... and 0x6064
+    probe,            // a required object, uploaded to see that it exists
+    supported_modes,  // 0x6502: profile position (bit 0) must be there
+    verify,           // a read-back that must equal the job's value
+    error_register,   // 0x1001, reported
+    error_code,       // 0x603F, reported
+    consumer_count,   // 0x1016:0, then its entries
+    consumer_entry,   // 0x1016:n, looking for a free one
+    pdo_done,         // the last read-back of a PDO: reported
   };
   struct SdoJob {
     std::uint16_t index = 0;
@@ -777,6 +864,7 @@ class Controller {
     bool upload = false;
     std::uint32_t value = 0;
     JobCheck check = JobCheck::none;
+    bool optional = false;  // absent on the drive (abort 0x06020000 / 0x06090011): skipped
   };
   enum class SetPoint : std::uint8_t { requested, acknowledged, cleared, reached };
 
@@ -788,7 +876,9 @@ class Controller {
     std::uint8_t node;
     SdoClient sdo;
     HeartbeatConsumer heartbeat;
-    std::array<SdoJob, 16> jobs{};
+    const DriveSetup* setup = nullptr;
+    PdoLayout layout;
+    std::array<SdoJob, 96> jobs{};
     std::uint8_t job_count = 0, job_next = 0;
     bool job_issued = false;
     bool armed = false;  // heartbeat watched
@@ -824,6 +914,11 @@ class Controller {
     std::int32_t polled_position_value = 0, last_polled_position = 0;
     int polled_unchanged = 0;
     std::int64_t poll_due_ns = 0;
+    // bring-up
+    bool has_deceleration = true;  // 0x6084 (some drives use 0x6083 for both ramps)
+    std::int64_t mode_deadline_ns = 0;
+    std::uint8_t consumer_count = 0, consumer_sub = 0, consumer_free = 0;
+    bool diagnose = false;  // an EMCY came: read 0x1001 / 0x603F and say what they mean
   };
 
   // --- helpers ---------------------------------------------------------------------------------
@@ -857,7 +952,9 @@ class Controller {
     x.controlword = controlword;
     x.target = target;
     x.command_sync = syncs_enqueued_;
-    enqueue(rpdo1_frame(x.node, controlword, static_cast<std::int32_t>(target)));
+    CanFrame frame = rpdo1_frame(x.node, controlword, static_cast<std::int32_t>(target));
+    frame.id = x.layout.rpdo_cob_id(x.node);
+    enqueue(frame);
   }
 
   // A TPDO1 that answers a SYNC sent after the axis's last command.
@@ -995,12 +1092,15 @@ class Controller {
     Fault f = axis_fault(following ? FaultClass::following_error : FaultClass::emcy, a);
     f.code = emcy.error_code;
     f.extra = emcy.error_register;
+    axes_[a].diagnose = true;  // 0x1001 and 0x603F are read while the arm stops
     fail(f, now_ns);
   }
 
   void on_tpdo1(int a, const CanFrame& frame, std::int64_t now_ns) noexcept {
     DriveFeedback feedback;
-    if (!decode_tpdo1(frame, feedback)) {
+    CanFrame as_tpdo1 = frame;  // the layout's TPDO carries what TPDO1 carries in cia402.hpp
+    as_tpdo1.id = cob::tpdo(1, axes_[a].node);
+    if (!decode_tpdo1(as_tpdo1, feedback)) {
       ++stats_.ignored_frames;
       return;
     }
@@ -1073,6 +1173,59 @@ class Controller {
     x.jobs[x.job_count++] = SdoJob{index, sub, size, upload, value, check};
   }
 
+  void emit_note(const DriveNote& note) noexcept {
+    if (observer_) observer_->note(note);
+  }
+  DriveNote axis_note(NoteKind kind, int a, std::uint16_t index, std::uint8_t sub) const noexcept {
+    DriveNote n;
+    n.kind = kind;
+    n.axis = a;
+    n.node = axes_[a].node;
+    n.index = index;
+    n.sub = sub;
+    n.time_ns = now_ns_;
+    return n;
+  }
+
+  // An object the drive may lack: left out (and noted) when its EDS does not list it, or lists it
+  // read-only for a write; else tried, and skipped on abort 0x06020000 / 0x06090011.
+  bool add_optional(int a, std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
+                    JobCheck check = JobCheck::none, bool upload = false) noexcept {
+    AxisState& x = axes_[a];
+    if (x.setup && x.setup->objects.known) {
+      const DictionaryEntry* e = x.setup->objects.find(index, sub);
+      if (!e) {
+        skipped(a, SdoJob{index, sub, size, upload, value, check, true}, 0);
+        return false;
+      }
+      if (!upload && !e->writable()) {
+        emit_note(axis_note(NoteKind::read_only, a, index, sub));
+        return false;
+      }
+    }
+    add_job(a, index, sub, value, size, check, upload);
+    x.jobs[x.job_count - 1].optional = true;
+    return true;
+  }
+
+  // What a skipped optional object means for the rest of the bring-up and the steps.
+  void skipped(int a, const SdoJob& job, std::uint32_t code) noexcept {
+    AxisState& x = axes_[a];
+    DriveNote n =
+        axis_note(job.check == JobCheck::supported_modes ? NoteKind::modes_unchecked : NoteKind::skipped, a,
+                  job.index, job.sub);
+    n.code = code;
+    emit_note(n);
+    if (job.index == object::profile_deceleration) x.has_deceleration = false;
+    if (job.check == JobCheck::consumer_count ||
+        (job.check == JobCheck::consumer_entry && job.sub == x.consumer_count))
+      finish_heartbeat_jobs(a);
+  }
+
+  static bool absent(std::uint32_t abort_code) noexcept {
+    return abort_code == sdo_abort::no_object || abort_code == sdo_abort::no_sub_index;
+  }
+
   bool all_jobs_done() const noexcept {
     for (const AxisState& x : axes_)
       if (x.job_next < x.job_count || x.job_issued) return false;
@@ -1091,6 +1244,33 @@ class Controller {
         job_done(a, job, x.sdo.value(), now_ns);
         return;
       }
+      if (status == SdoStatus::aborted && phase_ == ControllerPhase::configuring) {
+        const std::uint32_t code = x.sdo.abort_code();
+        if (job.optional && (absent(code) || job.upload)) {  // a report we can do without
+          ++x.job_next;
+          skipped(a, job, code);
+          return;
+        }
+        if (job.check == JobCheck::probe && !absent(code)) {  // it exists (no value to read yet, say)
+          ++x.job_next;
+          return;
+        }
+        const bool pdo = pdo_object_name(job.index) != nullptr;
+        if ((job.check == JobCheck::probe && absent(code)) || pdo) {
+          Fault f = axis_fault(FaultClass::bring_up, a);
+          f.detail = pdo ? "the drive did not take the PDO configuration"
+                         : "the drive lacks an object serpentine needs";
+          f.index = job.index;
+          f.sub = job.sub;
+          f.value = code;
+          fail(f, now_ns);
+          return;
+        }
+      }
+      if (fault_ && (job.check == JobCheck::error_register || job.check == JobCheck::error_code)) {
+        ++x.job_next;  // a diagnosis after the fault: what the drive does not answer is left out
+        return;
+      }
       Fault f =
           axis_fault(status == SdoStatus::timed_out ? FaultClass::sdo_timeout : FaultClass::sdo_abort, a);
       f.index = job.index;
@@ -1106,6 +1286,7 @@ class Controller {
     }
     if (x.job_next >= x.job_count) return;
     const SdoJob& job = x.jobs[x.job_next];
+    if (job.check == JobCheck::mode_display && now_ns < x.poll_due_ns) return;  // polled, not hammered
     CanFrame request;
     const SdoStartError started =
         job.upload ? x.sdo.upload(job.index, job.sub, now_ns, request)
@@ -1119,6 +1300,8 @@ class Controller {
     AxisState& x = axes_[a];
     switch (job.check) {
       case JobCheck::none:
+        if (job.index == object::modes_of_operation && !job.upload)
+          x.mode_deadline_ns = now_ns + config_.mode_timeout_ns;  // 0x6061 has this long to show it
         break;
       case JobCheck::device_type:
         if ((value & 0xFFFF) != 0x0192) {
@@ -1132,8 +1315,14 @@ class Controller {
         break;
       case JobCheck::mode_display:
         if ((value & 0xFF) != static_cast<std::uint8_t>(operation_mode::profile_position)) {
+          if (now_ns < x.mode_deadline_ns) {  // real drives take a while to switch: ask again
+            --x.job_next;
+            x.poll_due_ns = now_ns + config_.sync_period_ns;
+            break;
+          }
           Fault f = axis_fault(FaultClass::bring_up, a);
           f.detail = "the drive did not take profile position mode";
+          f.elapsed_ns = config_.mode_timeout_ns;
           f.index = object::modes_of_operation_display;
           f.code = value;
           f.extra = 1;
@@ -1164,27 +1353,144 @@ class Controller {
         x.polled_position_value = static_cast<std::int32_t>(value);
         x.polled_position = true;
         break;
+      case JobCheck::probe:
+        break;
+      case JobCheck::supported_modes:
+        if (!(value & 1u)) {
+          Fault f = axis_fault(FaultClass::bring_up, a);
+          f.detail = "the drive does not support profile position mode (0x6502 bit 0)";
+          f.index = job.index;
+          f.code = value;
+          f.extra = 1;
+          fail(f, now_ns);
+        }
+        break;
+      case JobCheck::verify:
+      case JobCheck::pdo_done: {
+        const std::uint32_t mask = job.size >= 4 ? 0xFFFFFFFFu : (1u << (8 * job.size)) - 1;
+        if ((value & mask) != job.value) {
+          Fault f = axis_fault(FaultClass::bring_up, a);
+          f.detail = "the drive did not take the PDO configuration (read back)";
+          f.index = job.index;
+          f.sub = job.sub;
+          f.code = value & mask;
+          f.extra = job.value;
+          fail(f, now_ns);
+        } else if (job.check == JobCheck::pdo_done) {
+          const bool receive = job.index == x.layout.rpdo_mapping();
+          DriveNote n = axis_note(NoteKind::pdo_configured, a,
+                                  receive ? x.layout.rpdo_communication() : x.layout.tpdo_communication(), 1);
+          n.value = receive ? x.layout.rpdo_cob_id(x.node) : x.layout.tpdo_cob_id(x.node);
+          n.code = receive ? x.layout.rpdo_transmission : x.layout.tpdo_transmission;
+          emit_note(n);
+        }
+        break;
+      }
+      case JobCheck::error_register:
+      case JobCheck::error_code: {
+        DriveNote n =
+            axis_note(job.check == JobCheck::error_register ? NoteKind::error_register : NoteKind::error_code,
+                      a, job.index, 0);
+        n.value = value & (job.check == JobCheck::error_register ? 0xFFu : 0xFFFFu);
+        emit_note(n);
+        break;
+      }
+      case JobCheck::consumer_count:
+        x.consumer_count =
+            static_cast<std::uint8_t>(std::min<std::uint32_t>(value & 0xFF, max_consumer_entries));
+        x.consumer_free = 0;
+        if (x.consumer_count == 0) {
+          finish_heartbeat_jobs(a);
+          break;
+        }
+        for (std::uint8_t sub = 1; sub <= x.consumer_count; ++sub) {
+          add_job(a, object::consumer_heartbeat_time, sub, 0, 4, JobCheck::consumer_entry, true);
+          x.jobs[x.job_count - 1].optional = true;  // unreadable: not taken as free
+        }
+        break;
+      case JobCheck::consumer_entry: {
+        // Ours already (a previous session), or free (node 0 or time 0): the first one wins.
+        const std::uint32_t node = (value >> 16) & 0xFF, ms = value & 0xFFFF;
+        if (x.consumer_free == 0 && (node == config_.host_node_id || node == 0 || ms == 0))
+          x.consumer_free = job.sub;
+        if (node == config_.host_node_id) x.consumer_free = job.sub;  // never two entries for us
+        if (job.sub == x.consumer_count) finish_heartbeat_jobs(a);
+        break;
+      }
+    }
+  }
+
+  static constexpr std::uint8_t max_consumer_entries = 16;
+
+  // The heartbeat consumer entry (in the free sub-index found, if any), then the producer, from
+  // whose confirmation on the drive's heartbeat is watched.
+  void finish_heartbeat_jobs(int a) noexcept {
+    AxisState& x = axes_[a];
+    if (x.consumer_free != 0) {
+      x.consumer_sub = x.consumer_free;
+      const std::uint32_t entry = consumer_heartbeat_entry(config_.host_node_id, config_.drive_consumer_ms);
+      add_job(a, object::consumer_heartbeat_time, x.consumer_sub, entry, 4);
+      DriveNote n = axis_note(NoteKind::consumer_entry, a, object::consumer_heartbeat_time, x.consumer_sub);
+      n.value = entry;
+      emit_note(n);
+    } else if (x.consumer_count > 0) {
+      DriveNote n = axis_note(NoteKind::consumer_full, a, object::consumer_heartbeat_time, 0);
+      n.value = x.consumer_count;
+      emit_note(n);
+    }
+    add_job(a, object::producer_heartbeat_time, 0, config_.drive_heartbeat_ms, 2, JobCheck::arm_heartbeat);
+  }
+
+  void add_pdo(int a, const PdoSequence& sequence) noexcept {
+    for (std::size_t k = 0; k < sequence.size(); ++k) {
+      const PdoTransfer& t = sequence[k];
+      const JobCheck check = !t.upload                  ? JobCheck::none
+                             : k + 1 == sequence.size() ? JobCheck::pdo_done
+                                                        : JobCheck::verify;
+      add_job(a, t.index, t.sub, t.value, t.size, check, t.upload);
     }
   }
 
   // --- bring-up --------------------------------------------------------------------------------
 
+  // The bring-up by SDO, per drive (DESIGN.md §5; the README lists it object by object).
   void begin_configuring(std::int64_t now_ns) noexcept {
     const DriveLimits& limits = plan_.limits;
     for (int a = 0; a < axes_count_; ++a) {
+      AxisState& x = axes_[a];
       const auto u32 = [](std::int64_t v) { return static_cast<std::uint32_t>(v); };
       add_job(a, object::device_type, 0, 0, 4, JobCheck::device_type, true);
-      add_job(a, object::modes_of_operation, 0, operation_mode::profile_position, 1);
+      if (!(x.setup && x.setup->objects.known))  // no EDS: the required objects must answer
+        for (const std::uint16_t index : required_objects)
+          if (index != object::device_type) add_job(a, index, 0, 0, 4, JobCheck::probe, true);
+      add_optional(a, object::supported_drive_modes, 0, 0, 4, JobCheck::supported_modes, true);
+      add_optional(a, object::error_register, 0, 0, 1, JobCheck::error_register, true);
+      add_optional(a, object::error_code, 0, 0, 2, JobCheck::error_code, true);
+      add_pdo(a, rpdo_sequence(x.layout, x.node));
+      add_pdo(a, tpdo_sequence(x.layout, x.node));
+      if (x.layout.disable_other_tpdos)
+        for (int n = 1; n <= 4; ++n)
+          if (n != x.layout.tpdo)
+            add_optional(a, static_cast<std::uint16_t>(pdo::tpdo_communication + n - 1), 1,
+                         cob::tpdo(n, x.node) | pdo::not_valid, 4);
+      add_job(a, object::modes_of_operation, 0, static_cast<std::uint8_t>(operation_mode::profile_position),
+              1);
       add_job(a, object::modes_of_operation_display, 0, 0, 1, JobCheck::mode_display, true);
-      add_job(a, object::software_position_limit, 1, u32(limits.min_position[a]), 4);
-      add_job(a, object::software_position_limit, 2, u32(limits.max_position[a]), 4);
-      add_job(a, object::max_profile_velocity, 0, u32(limits.max_velocity[a]), 4);
+      add_optional(a, object::software_position_limit, 1, u32(limits.min_position[a]), 4);
+      add_optional(a, object::software_position_limit, 2, u32(limits.max_position[a]), 4);
+      add_optional(a, object::max_profile_velocity, 0, u32(limits.max_velocity[a]), 4);
       add_job(a, object::profile_velocity, 0, u32(limits.max_velocity[a]), 4, JobCheck::velocity);
       add_job(a, object::profile_acceleration, 0, u32(limits.max_acceleration[a]), 4, JobCheck::acceleration);
-      add_job(a, object::profile_deceleration, 0, u32(limits.max_acceleration[a]), 4, JobCheck::deceleration);
-      add_job(a, object::consumer_heartbeat_time, 1,
-              consumer_heartbeat_entry(config_.host_node_id, config_.drive_consumer_ms), 4);
-      add_job(a, object::producer_heartbeat_time, 0, config_.drive_heartbeat_ms, 2, JobCheck::arm_heartbeat);
+      x.has_deceleration = add_optional(a, object::profile_deceleration, 0, u32(limits.max_acceleration[a]),
+                                        4, JobCheck::deceleration);
+      add_optional(a, object::quick_stop_option_code, 0, config_.quick_stop_option, 2);
+      const double quick =
+          static_cast<double>(limits.max_acceleration[a]) * config_.quick_stop_deceleration_factor;
+      add_optional(a, object::quick_stop_deceleration, 0,
+                   u32(std::min<double>(quick, std::numeric_limits<std::uint32_t>::max())), 4);
+      x.consumer_count = x.consumer_sub = x.consumer_free = 0;
+      if (!add_optional(a, object::consumer_heartbeat_time, 0, 0, 1, JobCheck::consumer_count, true))
+        finish_heartbeat_jobs(a);
     }
     set_phase(ControllerPhase::configuring, now_ns);
   }
@@ -1380,7 +1686,7 @@ class Controller {
         add_job(a, object::profile_acceleration, 0, u32(acc), 4, JobCheck::acceleration);
       else
         ++stats_.sdo_writes_skipped;
-      if (x.deceleration != u32(acc))
+      if (x.deceleration != u32(acc) && x.has_deceleration)
         add_job(a, object::profile_deceleration, 0, u32(acc), 4, JobCheck::deceleration);
       else
         ++stats_.sdo_writes_skipped;
@@ -1494,7 +1800,8 @@ class Controller {
       axes_[a].job_count = axes_[a].job_next = 0;
       axes_[a].job_issued = false;
       axes_[a].sdo.reset();
-      if (config_.disarm_at_end) add_job(a, object::consumer_heartbeat_time, 1, 0, 4);
+      if (config_.disarm_at_end && axes_[a].consumer_sub != 0)
+        add_job(a, object::consumer_heartbeat_time, axes_[a].consumer_sub, 0, 4);
     }
     disarm_sent_ = !config_.disarm_at_end;  // without disarming: only the heartbeat check below
     phase_deadline_ns_ = now_ns + config_.stop_timeout_ns;
@@ -1579,11 +1886,27 @@ class Controller {
     service_sdo(a, now_ns);  // a failed transfer is retried (the fault is already raised)
   }
 
+  // After an EMCY: the drive's error register and error code, in words (notes), read by SDO
+  // while the arm stops (a drive busy with the SDO reaction is not asked).
+  void diagnose_emcy(int a, std::int64_t now_ns) noexcept {
+    AxisState& x = axes_[a];
+    if (x.job_count == 0) {
+      add_job(a, object::error_register, 0, 0, 1, JobCheck::error_register, true);
+      add_job(a, object::error_code, 0, 0, 2, JobCheck::error_code, true);
+    }
+    service_sdo(a, now_ns);
+    if (x.job_next >= x.job_count && !x.job_issued) {
+      x.diagnose = false;
+      x.job_count = x.job_next = 0;
+    }
+  }
+
   void tick_stopping(std::int64_t now_ns) noexcept {
     const bool halt = fault_.reaction == Reaction::halt;
     bool all = true;
     for (int a = 0; a < axes_count_; ++a) {
       AxisState& x = axes_[a];
+      if (x.diagnose && !x.sdo_reaction) diagnose_emcy(a, now_ns);
       if (!x.still) {
         const NmtState nmt = x.heartbeat.state();
         if (!x.sdo_reaction && x.heartbeat.seen() && !x.heartbeat.missing() &&
@@ -1600,7 +1923,7 @@ class Controller {
           x.sdo.reset();
         }
       }
-      all = all && x.still;
+      all = all && x.still && !(x.diagnose && !x.sdo_reaction);
     }
     if (all) {
       standstill_confirmed_ = true;

@@ -7,11 +7,11 @@
 // Model:
 // - NMT: boots into pre-operational with a boot-up message on the first `tick`; SDO in
 //   pre-operational and operational, PDOs only in operational, only NMT in stopped.
-// - Heartbeat producer 0x1017 (ms, 0 = off) and one consumer entry 0x1016:1 (node << 16 | ms):
-//   when the monitored heartbeat (usually the host's) stops, the drive sends EMCY 0x8130 and
-//   faults if it was enabled, the reaction of 0x6007 "abort connection" option 1.
-// - CiA 402 FSA as in cia402.hpp; quick stop ramps down with `quick_stop_deceleration` and then
-//   disables (quick stop option code 2). Leaving operation enabled any other way stops the
+// - Heartbeat producer 0x1017 (ms, 0 = off) and consumer entries 0x1016:1..N (node << 16 | ms,
+//   N = `consumer_entries`): when a monitored heartbeat (usually the host's) stops, the drive
+//   sends EMCY 0x8130 and faults if it was enabled, the reaction of 0x6007 option 1.
+// - CiA 402 FSA as in cia402.hpp; quick stop ramps down with 0x6085 (option code 0x605A = 2,
+//   or with 0x6084 for option 1) and then disables. Leaving operation enabled any other way stops the
 //   motor at once (the simulator has no mechanics to coast).
 // - Profile position mode (0x6060 = 1): a rising edge of controlword bit 4 takes 0x607A (absolute,
 //   or relative to the last target with bit 6) if it lies within 0x607D, acknowledges with
@@ -27,8 +27,10 @@
 //   0x06070010, 0x6060 other than 0 / 1 -> 0x06090030, 0x607A outside 0x607D -> 0x06090031 /
 //   0x06090032, zero velocity or acceleration -> 0x06090032; segmented / block -> 0x05040001.
 // - Units: positions in counts, velocities in counts/s, accelerations in counts/s^2.
-// - PDOs: RPDO1 / TPDO1 as documented in cia402.hpp (controlword + target position in,
-//   statusword + position actual out, TPDO1 on every SYNC).
+// - PDOs (drive_pdos.hpp): four RPDOs and four TPDOs, configured by SDO under the CiA 301 rules,
+//   starting from a factory map unlike the controller's (`pdo_map`). An RPDO shorter than its
+//   mapping is not processed (EMCY 0x8210); a TPDO goes out on every n-th SYNC (type 1..240) or
+//   when its data change (254/255).
 // - Motion is closed-form in time, so results do not depend on how often `tick` is called.
 //
 // Nothing allocates after construction and nothing throws: the outbox is a fixed array.
@@ -41,6 +43,7 @@
 #include <limits>
 
 #include "serpentine/canopen/cia402.hpp"
+#include "serpentine/canopen/drive_pdos.hpp"
 #include "serpentine/canopen/emcy.hpp"
 #include "serpentine/canopen/frame.hpp"
 #include "serpentine/canopen/nmt.hpp"
@@ -178,15 +181,18 @@ inline constexpr ObjectEntry drive_objects[] = {
     {0x1000, 0, 4, Access::read_only},   // device type
     {0x1001, 0, 1, Access::read_only},   // error register
     {0x1016, 0, 1, Access::read_only},   // consumer heartbeat time: number of entries
-    {0x1016, 1, 4, Access::read_write},  // consumer heartbeat time 1: node << 16 | ms
-    {0x1017, 0, 2, Access::read_write},  // producer heartbeat time, ms
-    {0x6040, 0, 2, Access::read_write},  // controlword
-    {0x6041, 0, 2, Access::read_only},   // statusword
-    {0x6060, 0, 1, Access::read_write},  // modes of operation
-    {0x6061, 0, 1, Access::read_only},   // modes of operation display
-    {0x6064, 0, 4, Access::read_only},   // position actual value
-    {0x6065, 0, 4, Access::read_write},  // following error window
-    {0x607A, 0, 4, Access::read_write},  // target position
+    {0x1016, 1, 4, Access::read_write},  // consumer heartbeat time 1..4: node << 16 | ms
+    {0x1016, 2, 4, Access::read_write}, {0x1016, 3, 4, Access::read_write},
+    {0x1016, 4, 4, Access::read_write}, {0x1017, 0, 2, Access::read_write},  // producer heartbeat time, ms
+    {0x603F, 0, 2, Access::read_only},                                       // error code (the last fault's)
+    {0x6040, 0, 2, Access::read_write},                                      // controlword
+    {0x6041, 0, 2, Access::read_only},                                       // statusword
+    {0x605A, 0, 2, Access::read_write},                                      // quick stop option code
+    {0x6060, 0, 1, Access::read_write},                                      // modes of operation
+    {0x6061, 0, 1, Access::read_only},                                       // modes of operation display
+    {0x6064, 0, 4, Access::read_only},                                       // position actual value
+    {0x6065, 0, 4, Access::read_write},                                      // following error window
+    {0x607A, 0, 4, Access::read_write},                                      // target position
     {0x607D, 0, 1, Access::read_only},   // software position limit: number of entries
     {0x607D, 1, 4, Access::read_write},  // min position limit
     {0x607D, 2, 4, Access::read_write},  // max position limit
@@ -194,11 +200,24 @@ inline constexpr ObjectEntry drive_objects[] = {
     {0x6081, 0, 4, Access::read_write},  // profile velocity
     {0x6083, 0, 4, Access::read_write},  // profile acceleration
     {0x6084, 0, 4, Access::read_write},  // profile deceleration
+    {0x6085, 0, 4, Access::read_write},  // quick stop deceleration
+    {0x6502, 0, 4, Access::read_only},   // supported drive modes
 };
 
 // The entry, or null with the abort code that says why there is none.
 inline const ObjectEntry* find_drive_object(std::uint16_t index, std::uint8_t sub,
                                             std::uint32_t& abort) noexcept {
+  if (DrivePdoSet::owns(index)) {  // one shared entry per shape: the PDO set knows the rest
+    bool writable = false;
+    const std::uint8_t size = DrivePdoSet::size_of(index, sub, writable, abort);
+    static constexpr ObjectEntry shapes[] = {{0x1400, 0, 1, Access::read_only},
+                                             {0x1400, 1, 4, Access::read_write},
+                                             {0x1400, 2, 1, Access::read_write},
+                                             {0x1600, 0, 1, Access::read_write}};
+    if (size == 0) return nullptr;
+    if (!writable) return &shapes[0];
+    return size == 4 ? &shapes[1] : (index & 0x0200) ? &shapes[3] : &shapes[2];
+  }
   bool index_exists = false;
   for (const ObjectEntry& entry : drive_objects) {
     if (entry.index != index) continue;
@@ -229,6 +248,13 @@ struct DriveConfig {
   std::int32_t min_position_limit = std::numeric_limits<std::int32_t>::min();
   std::int32_t max_position_limit = std::numeric_limits<std::int32_t>::max();
   std::int64_t fault_reaction_ns = 1'000'000;  ///< time spent in fault reaction active
+  std::uint8_t consumer_entries = 2;           ///< 0x1016:0 (1..4)
+  std::uint32_t other_consumer = 0;            ///< 0x1016:2 as shipped (another node watched)
+  PdoMap pdo_map = PdoMap::factory;            ///< the PDOs it starts with
+  std::uint32_t supported_modes = 0x1;         ///< 0x6502: profile position only
+  std::int64_t mode_switch_ns = 0;             ///< 0x6061 follows 0x6060 this much later
+  /// Objects this drive lacks (abort 0x06020000), e.g. 0x607F and 0x605A; 0 = unused slot.
+  std::array<std::uint16_t, 8> absent_objects{};
 };
 
 /// What became of a frame offered to `receive`.
@@ -309,12 +335,18 @@ class DriveSimulator {
         if (nmt_ != NmtState::stopped) handle_sdo(frame, now_ns);
         break;
       case CobFunction::rpdo1:
-        if (nmt_ == NmtState::operational) handle_rpdo1(frame, now_ns);
+      case CobFunction::rpdo2:
+      case CobFunction::rpdo3:
+      case CobFunction::rpdo4:
+        if (nmt_ == NmtState::operational) handle_rpdo(frame, now_ns);
         break;
       case CobFunction::heartbeat:
-        consumer_seen_ = true;
-        consumer_timed_out_ = false;
-        consumer_last_ns_ = now_ns;
+        for (std::size_t k = 0; k < consumer_count(); ++k)
+          if (consumer_configured(k) && consumer_node(k) == cob_id.node) {
+            consumers_[k].seen = true;
+            consumers_[k].timed_out = false;
+            consumers_[k].last_ns = now_ns;
+          }
         break;
       default:
         break;
@@ -334,6 +366,7 @@ class DriveSimulator {
     update_following_error(now_ns);
     produce_heartbeat(now_ns);
     consume_heartbeat(now_ns);
+    send_changed_tpdos(now_ns);
   }
 
   /// Moves the frames due by `now_ns` into `out` (at most `capacity`), oldest first; the rest
@@ -379,7 +412,10 @@ class DriveSimulator {
     return word;
   }
   std::uint16_t controlword() const noexcept { return controlword_; }
-  std::int8_t mode_of_operation_display() const noexcept { return mode_; }
+  /// 0x6061: the mode of 0x6060 once `mode_switch_ns` has passed since it was written.
+  std::int8_t mode_of_operation_display() const noexcept {
+    return now_ns_ - mode_set_ns_ >= config_.mode_switch_ns ? mode_ : previous_mode_;
+  }
   std::int32_t position_actual() const noexcept {
     const double actual = std::round(position_) - following_lag_;
     return static_cast<std::int32_t>(std::clamp(actual, -2147483648.0, 2147483647.0));
@@ -442,12 +478,22 @@ class DriveSimulator {
 
   // --- dispatch --------------------------------------------------------------------------------
 
-  bool consumer_configured() const noexcept {
-    return ((consumer_heartbeat_ >> 16) & 0xFF) != 0 && (consumer_heartbeat_ & 0xFFFF) != 0;
+  std::size_t consumer_count() const noexcept {
+    return std::clamp<std::size_t>(config_.consumer_entries, 1, consumers_.size());
   }
-  std::uint8_t consumer_node() const noexcept {
-    return static_cast<std::uint8_t>((consumer_heartbeat_ >> 16) & 0x7F);
+  bool consumer_configured(std::size_t k) const noexcept {
+    const std::uint32_t entry = consumers_[k].entry;
+    return ((entry >> 16) & 0xFF) != 0 && (entry & 0xFFFF) != 0;
   }
+  std::uint8_t consumer_node(std::size_t k) const noexcept {
+    return static_cast<std::uint8_t>((consumers_[k].entry >> 16) & 0x7F);
+  }
+  bool watches(std::uint8_t node) const noexcept {
+    for (std::size_t k = 0; k < consumer_count(); ++k)
+      if (consumer_configured(k) && consumer_node(k) == node) return true;
+    return false;
+  }
+  bool my_rpdo(const CanFrame& frame) const noexcept { return pdos_.rpdo_for(frame.id) != nullptr; }
 
   bool relevant(const CanFrame& frame) const noexcept {
     if (!booted_) return false;
@@ -458,10 +504,14 @@ class DriveSimulator {
       case CobFunction::sync:
         return true;
       case CobFunction::sdo_rx:
-      case CobFunction::rpdo1:
         return cob_id.node == config_.node_id;
+      case CobFunction::rpdo1:
+      case CobFunction::rpdo2:
+      case CobFunction::rpdo3:
+      case CobFunction::rpdo4:
+        return my_rpdo(frame);
       case CobFunction::heartbeat:
-        return consumer_configured() && cob_id.node == consumer_node();
+        return watches(cob_id.node);
       default:
         return false;
     }
@@ -470,8 +520,7 @@ class DriveSimulator {
   bool addressed_to_me(const CanFrame& frame) const noexcept {
     const CobId cob_id = classify(frame.id);
     if (cob_id.function == CobFunction::nmt) return frame.dlc >= 2 && frame.data[1] == config_.node_id;
-    return (cob_id.function == CobFunction::sdo_rx || cob_id.function == CobFunction::rpdo1) &&
-           cob_id.node == config_.node_id;
+    return (cob_id.function == CobFunction::sdo_rx && cob_id.node == config_.node_id) || my_rpdo(frame);
   }
 
   void emit(const CanFrame& frame, std::int64_t release_ns) noexcept {
@@ -499,20 +548,22 @@ class DriveSimulator {
     ++counters_.boot_ups;
     emit(heartbeat_frame(config_.node_id, NmtState::boot_up), now_ns);
     next_heartbeat_ns_ = now_ns + heartbeat_ms_ * 1'000'000ll;
-    consumer_seen_ = false;
-    consumer_timed_out_ = false;
+    for (Consumer& c : consumers_) c.seen = c.timed_out = false;
   }
 
   void reset_communication() noexcept {
     heartbeat_ms_ = config_.heartbeat_producer_ms;
-    consumer_heartbeat_ = config_.consumer_heartbeat;
+    for (Consumer& c : consumers_) c = Consumer{};
+    consumers_[0].entry = config_.consumer_heartbeat;
+    consumers_[1].entry = config_.other_consumer;
+    pdos_.reset(config_.node_id, config_.pdo_map);
   }
 
   void reset_application() noexcept {
     reset_communication();
     following_lag_ = 0;
     controlword_ = 0;
-    mode_ = config_.mode_of_operation;
+    mode_ = previous_mode_ = config_.mode_of_operation;
     target_position_ = position_actual();
     active_target_ = target_position_;
     profile_velocity_ = config_.profile_velocity;
@@ -523,6 +574,9 @@ class DriveSimulator {
     min_position_limit_ = config_.min_position_limit;
     max_position_limit_ = config_.max_position_limit;
     error_register_ = 0;
+    error_code_ = 0;
+    quick_stop_option_ = 2;
+    quick_stop_deceleration_ = config_.quick_stop_deceleration;
     // CiA 402 transitions 0 and 1 are immediate: the simulator has nothing to initialise.
     state_ = DriveState::switch_on_disabled;
     profile_.hold(std::round(position_));
@@ -577,9 +631,15 @@ class DriveSimulator {
   }
 
   void consume_heartbeat(std::int64_t now_ns) noexcept {
-    if (!consumer_configured() || !consumer_seen_ || consumer_timed_out_) return;
-    if (now_ns - consumer_last_ns_ <= (consumer_heartbeat_ & 0xFFFF) * 1'000'000ll) return;
-    consumer_timed_out_ = true;
+    bool lost = false;
+    for (std::size_t k = 0; k < consumer_count(); ++k) {
+      Consumer& c = consumers_[k];
+      if (!consumer_configured(k) || !c.seen || c.timed_out) continue;
+      if (now_ns - c.last_ns <= (c.entry & 0xFFFF) * 1'000'000ll) continue;
+      c.timed_out = true;
+      lost = true;
+    }
+    if (!lost) return;
     if (state_ == DriveState::operation_enabled || state_ == DriveState::quick_stop_active) {
       enter_fault(now_ns, emcy_code::heartbeat_error);
     } else {
@@ -593,14 +653,47 @@ class DriveSimulator {
   void handle_sync(std::int64_t now_ns) noexcept {
     ++counters_.syncs;
     if (nmt_ != NmtState::operational) return;
-    respond(tpdo1_frame(config_.node_id, statusword(), position_actual()), now_ns);
+    for (PdoChannel& c : pdos_.tpdos()) {
+      if (!c.valid() || c.transmission < 1 || c.transmission > 240) continue;
+      if (++c.syncs < c.transmission) continue;
+      c.syncs = 0;
+      respond(tpdo_frame(c), now_ns);
+    }
   }
 
-  void handle_rpdo1(const CanFrame& frame, std::int64_t now_ns) noexcept {
+  // TPDOs of type 254 / 255: sent when their data change (no event timer, no inhibit time).
+  void send_changed_tpdos(std::int64_t now_ns) noexcept {
+    if (nmt_ != NmtState::operational) return;
+    for (PdoChannel& c : pdos_.tpdos()) {
+      if (!c.valid() || c.transmission < 254) continue;
+      const CanFrame frame = tpdo_frame(c);
+      if (c.sent && frame == c.last) continue;
+      c.sent = true;
+      c.last = frame;
+      respond(frame, now_ns);
+    }
+  }
+
+  CanFrame tpdo_frame(const PdoChannel& c) const noexcept {
+    CanFrame frame{c.can_id(), 0, {}};
+    std::size_t at = 0;
+    for (std::size_t k = 0; k < c.count; ++k) {
+      const std::uint32_t e = c.entries[k];
+      const std::size_t bytes = (e & 0xFF) / 8;
+      put_le(&frame.data[at],
+             read_object(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>(e >> 8)), bytes);
+      at += bytes;
+    }
+    frame.dlc = static_cast<std::uint8_t>(at);
+    return frame;
+  }
+
+  void handle_rpdo(const CanFrame& frame, std::int64_t now_ns) noexcept {
     ++counters_.rpdos;
-    DriveSetPoint set_point;
-    if (!decode_rpdo1(frame, set_point)) {
-      // A momentary event, so the error register is not latched.
+    const PdoChannel* c = pdos_.rpdo_for(frame.id);
+    if (!c) return;
+    if (frame.dlc < c->bytes()) {
+      // Shorter than its mapping: not processed (CiA 301), a momentary event, not latched.
       if (nmt_ != NmtState::stopped) {
         ++counters_.emcys;
         respond(emcy_frame(config_.node_id, emcy_code::pdo_length_error,
@@ -609,8 +702,26 @@ class DriveSimulator {
       }
       return;
     }
-    target_position_ = set_point.target_position;  // before the controlword: see cia402.hpp
-    apply_controlword(set_point.controlword, now_ns);
+    // Everything but the controlword first, so that a new set-point sees its target (cia402.hpp).
+    std::size_t at = 0;
+    bool have_controlword = false;
+    std::uint16_t word = 0;
+    for (std::size_t k = 0; k < c->count; ++k) {
+      const std::uint32_t e = c->entries[k];
+      const std::size_t bytes = (e & 0xFF) / 8;
+      const std::uint32_t value = get_le(&frame.data[at], bytes);
+      at += bytes;
+      const auto index = static_cast<std::uint16_t>(e >> 16);
+      if (index == object::controlword) {
+        have_controlword = true;
+        word = static_cast<std::uint16_t>(value);
+      } else if (index == object::target_position) {
+        target_position_ = static_cast<std::int32_t>(value);
+      } else {
+        write_object(index, 0, value, 0, now_ns);  // refused values are dropped, as by a drive
+      }
+    }
+    if (have_controlword) apply_controlword(word, now_ns);
   }
 
   // --- SDO server ----------------------------------------------------------------------------
@@ -650,7 +761,7 @@ class DriveSimulator {
         respond(sdo_download_response(config_.node_id, request.index, request.sub), now_ns);
     } else {
       std::uint32_t code = 0;
-      const detail::ObjectEntry* entry = detail::find_drive_object(request.index, request.sub, code);
+      const detail::ObjectEntry* entry = lookup(request.index, request.sub, code);
       if (!entry)
         abort(code);
       else
@@ -660,24 +771,48 @@ class DriveSimulator {
     }
   }
 
+  // The table entry, or null with the abort code; 0x1016 has `consumer_entries` sub-indices.
+  const detail::ObjectEntry* lookup(std::uint16_t index, std::uint8_t sub,
+                                    std::uint32_t& code) const noexcept {
+    for (const std::uint16_t absent : config_.absent_objects)
+      if (absent != 0 && absent == index) {
+        code = sdo_abort::no_object;
+        return nullptr;
+      }
+    if (index == object::consumer_heartbeat_time && sub > consumer_count()) {
+      code = sdo_abort::no_sub_index;
+      return nullptr;
+    }
+    return detail::find_drive_object(index, sub, code);
+  }
+
   std::uint32_t read_object(std::uint16_t index, std::uint8_t sub) const noexcept {
+    if (DrivePdoSet::owns(index)) return pdos_.read(index, sub);
     switch (index) {
       case 0x1000:
         return config_.device_type;
       case 0x1001:
         return error_register_;
       case 0x1016:
-        return sub == 0 ? 1u : consumer_heartbeat_;
+        return sub == 0 ? static_cast<std::uint32_t>(consumer_count()) : consumers_[sub - 1].entry;
       case 0x1017:
         return heartbeat_ms_;
+      case 0x603F:
+        return error_code_;
       case 0x6040:
         return controlword_;
+      case 0x605A:
+        return static_cast<std::uint16_t>(quick_stop_option_);
+      case 0x6085:
+        return quick_stop_deceleration_;
+      case 0x6502:
+        return config_.supported_modes;
       case 0x6041:
         return statusword();
       case 0x6060:
         return static_cast<std::uint8_t>(mode_);
       case 0x6061:
-        return static_cast<std::uint8_t>(mode_);
+        return static_cast<std::uint8_t>(mode_of_operation_display());
       case 0x6064:
         return static_cast<std::uint32_t>(position_actual());
       case 0x6065:
@@ -705,18 +840,36 @@ class DriveSimulator {
   std::uint32_t write_object(std::uint16_t index, std::uint8_t sub, std::uint32_t raw, std::uint8_t size,
                              std::int64_t now_ns) noexcept {
     std::uint32_t code = 0;
-    const detail::ObjectEntry* entry = detail::find_drive_object(index, sub, code);
+    const detail::ObjectEntry* entry = lookup(index, sub, code);
     if (!entry) return code;
     if (entry->access == detail::Access::read_only) return sdo_abort::read_only;
     if (size != 0 && size != entry->size) return sdo_abort::length_mismatch;
     if (entry->size < 4) raw &= (1u << (8 * entry->size)) - 1;
     const std::int32_t value = sign_extend(raw, entry->size);
+    if (DrivePdoSet::owns(index)) return pdos_.write(index, sub, raw);
     switch (index) {
-      case 0x1016:
+      case 0x1016: {
         if (raw >> 24) return sdo_abort::value_range;  // bits 31..24 are reserved
-        consumer_heartbeat_ = raw;
-        consumer_seen_ = false;  // monitoring restarts with the next heartbeat
-        consumer_timed_out_ = false;
+        // CiA 301: two entries must not watch the same node.
+        const std::uint32_t node = (raw >> 16) & 0xFF;
+        for (std::size_t k = 0; k < consumer_count(); ++k)
+          if (k != sub - 1u && node != 0 && (raw & 0xFFFF) != 0 && consumer_configured(k) &&
+              consumer_node(k) == node)
+            return sdo_abort::parameter_incompatibility;
+        Consumer& c = consumers_[sub - 1];
+        c.entry = raw;
+        c.seen = false;  // monitoring restarts with the next heartbeat
+        c.timed_out = false;
+        return 0;
+      }
+      case 0x605A:
+        // Only these two are simulated: ramp down (0x6084 or 0x6085), then switch on disabled.
+        if (value != 1 && value != 2) return sdo_abort::value_range;
+        quick_stop_option_ = static_cast<std::int16_t>(value);
+        return 0;
+      case 0x6085:
+        if (raw == 0) return sdo_abort::value_too_low;
+        quick_stop_deceleration_ = raw;
         return 0;
       case 0x1017:
         heartbeat_ms_ = static_cast<std::uint16_t>(raw);
@@ -728,6 +881,10 @@ class DriveSimulator {
       case 0x6060:
         if (value != operation_mode::none && value != operation_mode::profile_position)
           return sdo_abort::value_range;
+        if (value != mode_) {
+          previous_mode_ = mode_of_operation_display();
+          mode_set_ns_ = now_ns;
+        }
         mode_ = static_cast<std::int8_t>(value);
         return 0;
       case 0x6065:
@@ -768,6 +925,7 @@ class DriveSimulator {
       if (!fault_reset_edge(previous, word)) return;  // a fault only listens to the reset edge
       state_ = DriveState::switch_on_disabled;        // transition 15
       error_register_ = 0;
+      error_code_ = 0;
       send_emcy(emcy_code::error_reset, 0, now_ns);
     }
     if (state_ == DriveState::fault_reaction_active || state_ == DriveState::not_ready_to_switch_on) return;
@@ -776,7 +934,8 @@ class DriveSimulator {
     state_ = next_state(next_state(state_, command), command);
     if (before == DriveState::operation_enabled && state_ == DriveState::quick_stop_active) {
       const detail::MotionSample now = profile_.at(now_ns);
-      profile_.plan_stop(now_ns, now.position, now.velocity, config_.quick_stop_deceleration);
+      profile_.plan_stop(now_ns, now.position, now.velocity,
+                         quick_stop_option_ == 1 ? profile_deceleration_ : quick_stop_deceleration_);
       quick_stopping_ = true;
       set_point_buffered_ = false;
     } else if (before != state_ &&
@@ -879,6 +1038,7 @@ class DriveSimulator {
 
   void enter_fault(std::int64_t now_ns, std::uint16_t code) noexcept {
     error_register_ |= error_register_bits(code);
+    error_code_ = code;
     send_emcy(code, error_register_, now_ns);
     if (state_ == DriveState::fault || state_ == DriveState::fault_reaction_active) return;
     stop_at_once(now_ns);
@@ -912,9 +1072,19 @@ class DriveSimulator {
 
   // Object dictionary values.
   std::uint16_t heartbeat_ms_ = 0;
-  std::uint32_t consumer_heartbeat_ = 0;
+  struct Consumer {
+    std::uint32_t entry = 0;  // node << 16 | ms
+    bool seen = false, timed_out = false;
+    std::int64_t last_ns = 0;
+  };
+  std::array<Consumer, 4> consumers_{};
+  DrivePdoSet pdos_;
+  std::int16_t quick_stop_option_ = 2;
+  std::uint32_t quick_stop_deceleration_ = 0;
+  std::uint16_t error_code_ = 0;
   std::uint16_t controlword_ = 0;
-  std::int8_t mode_ = 0;
+  std::int8_t mode_ = 0, previous_mode_ = 0;
+  std::int64_t mode_set_ns_ = std::numeric_limits<std::int64_t>::min() / 2;
   std::int32_t target_position_ = 0;
   std::uint32_t profile_velocity_ = 0, profile_acceleration_ = 0, profile_deceleration_ = 0;
   std::uint32_t max_profile_velocity_ = 0, following_error_window_ = 0;
@@ -926,8 +1096,6 @@ class DriveSimulator {
   NmtState nmt_ = NmtState::boot_up;
   std::int64_t now_ns_ = std::numeric_limits<std::int64_t>::min();
   std::int64_t next_heartbeat_ns_ = 0;
-  bool consumer_seen_ = false, consumer_timed_out_ = false;
-  std::int64_t consumer_last_ns_ = 0;
 
   // CiA 402 and motion.
   DriveState state_ = DriveState::switch_on_disabled;
