@@ -304,7 +304,10 @@ def test_a_plan_in_memory_runs_too(plan):
 def test_a_real_time_run_against_drives_in_a_thread(helix_plan, plan):
     with scan.SimulatedNetwork.for_plan(plan) as net:
         net.start(period=0.001)
-        result = scan.run_plan(helix_plan, net.host_bus(), config=scan.default_config(steps=2), time_limit=20)
+        # The drives answer from a Python thread: on a loaded machine it can stall past the 100 ms
+        # SDO timeout somewhere in the ~60 transfers of each drive's bring-up.
+        config = scan.default_config(steps=2, sdo_timeout_ms=1000)
+        result = scan.run_plan(helix_plan, net.host_bus(), config=config, time_limit=20)
     assert result.completed, result.reason
     assert result.duration_s > plan.duration[:2].sum()
 

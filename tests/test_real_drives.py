@@ -91,7 +91,10 @@ def test_the_whole_helix_runs_on_factory_configured_drives(helix, kinds, capsys)
 def test_without_an_eds_the_drives_are_probed(helix, capsys):
     code, out, bus, plan = run_on(helix, [SCHUNK], capsys, eds=False, extra=["--steps", "3"])
     assert code == 0, out.out + out.err
-    assert "has no 0x607F:00 (max profile velocity) (object does not exist): skipped" in out.out
+    assert (
+        "has no 0x607F:00 (max profile velocity) (object does not exist in the object dictionary): skipped"
+        in out.out
+    )
 
 
 def test_a_drive_whose_pdo_cannot_hold_the_map_is_refused_without_an_eds(helix, capsys):
