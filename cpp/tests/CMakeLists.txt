@@ -8,7 +8,6 @@ foreach(source ${test_sources})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE serpentine::serpentine GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror=return-type)
+  target_compile_definitions(${name} PRIVATE SERPENTINE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
-set_source_files_properties(test_plan_file.cpp PROPERTIES
-  COMPILE_DEFINITIONS SERPENTINE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

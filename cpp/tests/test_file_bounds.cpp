@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "plan_fixture.hpp"
 #include "serpentine/motion.hpp"
 #include "serpentine/plan_file.hpp"
 
@@ -16,13 +17,7 @@ using namespace serpentine;
 
 namespace {
 
-std::string fixture() {
-  const auto path = std::filesystem::path(__FILE__).parent_path() / "data" / "plan_v1.txt";
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+std::string fixture() { return test::plan_v1_text(); }
 
 // The fixture with the line starting with `prefix` replaced; `line` is set to its number.
 std::string with_line(const std::string& text, const std::string& prefix, const std::string& replacement,

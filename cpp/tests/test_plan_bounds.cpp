@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "plan_fixture.hpp"
 #include "serpentine/plan_file.hpp"
 
 using namespace serpentine;
@@ -19,10 +20,9 @@ using detail::plan_text::split;
 namespace {
 
 std::vector<std::string> fixture_lines() {
-  std::ifstream in(std::filesystem::path(__FILE__).parent_path() / "data" / "plan_v1.txt", std::ios::binary);
+  std::istringstream in(test::plan_v1_text());
   std::vector<std::string> lines;
   for (std::string line; std::getline(in, line);) lines.push_back(line);
-  if (lines.empty()) throw std::runtime_error("cannot read the fixture data/plan_v1.txt");
   return lines;
 }
 

@@ -9,21 +9,16 @@
 #include <functional>
 #include <sstream>
 
+#include "plan_fixture.hpp"
 #include "serpentine/plan_file.hpp"
 
 using namespace serpentine;
 
 namespace {
 
-// The data folder comes from CMake: __FILE__ may be relative (a compiler cache rewrites paths).
-const std::string fixture_path = (std::filesystem::path(SERPENTINE_TEST_DATA) / "plan_v1.txt").string();
+const std::string fixture_path = test::plan_v1_path();
 
-std::string fixture() {
-  std::ifstream in(fixture_path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+std::string fixture() { return test::plan_v1_text(); }
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
