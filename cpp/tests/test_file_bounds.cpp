@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "plan_fixture.hpp"
+#include "plan_file_fixture.hpp"
 #include "serpentine/motion.hpp"
 #include "serpentine/plan_file.hpp"
 

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "plan_fixture.hpp"
+#include "plan_file_fixture.hpp"
 #include "serpentine/plan_file.hpp"
 
 using namespace serpentine;

@@ -9,7 +9,7 @@
 #include <functional>
 #include <sstream>
 
-#include "plan_fixture.hpp"
+#include "plan_file_fixture.hpp"
 #include "serpentine/plan_file.hpp"
 
 using namespace serpentine;
