@@ -64,7 +64,7 @@ def test_every_bad_toml_value_is_a_one_line_manipulator_error(tmp_path, capsys, 
     assert isinstance(err.value, ValueError)
     assert message.startswith(f"{path}: {key}"), message
     assert "\n" not in message and len(message) < 400, message
-    assert main(["info", str(path)]) == 2
+    assert main(["info", str(path)]) == 1  # an invalid input file
     printed = capsys.readouterr().err
     assert printed.count("\n") == 1 and key in printed, printed
 

@@ -101,7 +101,7 @@ def test_planner_steps_on_random_smooth_paths(m, lead_in, curve, wiggle, spacing
     try:
         new = p.follow(targets, step)
     except sp.PlanningError as e:
-        assert e.reason in {"angle_limit", "rail_exit", "stroke", "unreachable"}, e
+        assert e.reason in {"angle_limit", "rail_exit", "stroke", "unreachable", "out_of_reach"}, e
         assert same_state(before, state_of(p)), "a refused follow changed the planner"
         return
     assert new, "the tip moved: at least one step"

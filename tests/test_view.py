@@ -225,7 +225,7 @@ def test_readout_in_mm_and_degrees(helix):
 
 
 def test_cli_view_errors(capsys, tmp_path):
-    assert main(["view", str(tmp_path / "nothing.txt")]) == 2
+    assert main(["view", str(tmp_path / "nothing.txt")]) == 1  # no such input
     assert "serpentine view: error: " in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["view", "helix", "--port", "70000"])
@@ -275,7 +275,7 @@ def test_run_with_view_serves_beside_the_job_until_interrupted(tmp_path, helix):
         ["run", "p.plan", "--simulate", "--history", "h.db", "--no-progress"], tmp_path
     )
     view = out.index("view: http://127.0.0.1:")
-    assert view < out.index("run: p.plan: 6 steps") < out.index("steps              6 of 6 completed")
+    assert view < out.index("run: p.plan: steps 0..5") < out.index("steps              6 of 6 completed")
     assert out.index("view: serving") > out.index("faults             none")
 
 

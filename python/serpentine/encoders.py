@@ -305,7 +305,9 @@ class EncoderChain:
         a = as_array("angles", angles, (self.joints, 2), batched=False)
         per_device = a[self._joint, self._axis]
         counts = self._zero + self._direction * per_device / COUNT
-        return np.mod(counts, float(_enc.COUNTS_PER_REVOLUTION))
+        full = float(_enc.COUNTS_PER_REVOLUTION)
+        wrapped = np.mod(counts, full)
+        return np.where(wrapped < full, wrapped, 0.0)  # the mod of a tiny negative rounds up to full
 
     def __repr__(self) -> str:
         names = " ".join(self.device_name(d) for d in range(self.devices))
