@@ -1066,7 +1066,8 @@ TEST(BringUp, AfterAnEmcyTheErrorRegisterAndCodeAreReadAndSaidInWords) {
   ASSERT_EQ(bench.run(), ControllerStatus::stopped);
   EXPECT_EQ(bench.controller.fault().kind, FaultClass::emcy);
   const std::string notes = bench.recorder.notes_text();
-  EXPECT_NE(notes.find("node 3 (axis 2) error code 0x603F = 0x2310 (continuous over-current)"), std::string::npos)
+  EXPECT_NE(notes.find("node 3 (axis 2) error code 0x603F = 0x2310 (continuous over-current)"),
+            std::string::npos)
       << notes;
   EXPECT_NE(notes.find("node 3 (axis 2) error register 0x1001 = 0x03 (generic, current)"), std::string::npos)
       << notes;

@@ -51,10 +51,9 @@
 // reports standstill in what it observed after the reaction (out of operation enabled / quick
 // stop active, or an unchanged position in two TPDOs or two SDO reads, or halted with bit 10),
 // or rebooted (a boot-up: power stage off), or `stop_timeout_ns` passes. A drive that sent an
-// EMCY is asked for 0x1001 and 0x603F meanwhile, and the answers go to the observer as notes. Before NMT start
-// nothing can move, so the reaction is none. If the bus cannot carry the reaction (TX full,
-// bus-off) the drives' own heartbeat consumers (0x1016, `drive_consumer_ms`) stop them when
-// our heartbeat stops.
+// EMCY is asked for 0x1001 and 0x603F meanwhile, and the answers go to the observer as notes. Before NMT
+// start nothing can move, so the reaction is none. If the bus cannot carry the reaction (TX full, bus-off)
+// the drives' own heartbeat consumers (0x1016, `drive_consumer_ms`) stop them when our heartbeat stops.
 //
 //   class               detected by
 //   heartbeat_missing   no heartbeat of a configured drive for 2.5 producer periods
