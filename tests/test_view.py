@@ -5,6 +5,7 @@ limit readout, the colour ramp and the command line."""
 import math
 import sqlite3
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -181,6 +182,10 @@ def test_writer_commits_are_never_blocked_by_the_polling_viewer(tmp_path, helix_
             except sqlite3.OperationalError as exc:
                 failures.append((s, str(exc)))
                 writer.execute("ROLLBACK")
+            if s % 10 == 0:  # the viewer polls in between, however busy the machine is
+                polled, deadline = follower.polls, time.monotonic() + 30.0
+                while follower.polls == polled and time.monotonic() < deadline:
+                    time.sleep(0.001)
             if s % 20 == 0:  # the writer checkpoints now and then: never kept from it either
                 busy = writer.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()[0]
                 if busy:
