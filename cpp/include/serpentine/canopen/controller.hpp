@@ -1087,7 +1087,7 @@ class Controller {
       ++stats_.emcy_resets;
       return;
     }
-    const bool following = (emcy.error_code >> 12) == 0x8;
+    const bool following = emcy.error_code == emcy_code::following_error;
     Fault f = axis_fault(following ? FaultClass::following_error : FaultClass::emcy, a);
     f.code = emcy.error_code;
     f.extra = emcy.error_register;
