@@ -15,9 +15,11 @@
 // follow-the-leader path between them: the Hermite curve is within a few micrometres of the
 // straight line in axis space that plan steps take).
 //
-// Measured (bench/run.py, helix of the prototype, 200 set-points, 1 ms period, grid 16, margin
-// 0.97): see the bench table; toppra 0.6 (cubic spline through the same set-points, 2001 grid
-// points) is the reference optimum.
+// Measured (helix of the prototype, 200 set-points, 1 ms period, grid 16, margin 0.97; bench/run.py
+// and tests/test_trajectory.py): 19.68 s, 1.031 x the optimum of toppra 0.6 (19.09 s, cubic
+// spline through the same set-points, 2001 grid points; the ratio is the margin: with
+// margin 1 it is about 1.00); stop-and-go takes 61.24 s. No stop mid-path; every joint within
+// 0.038 mm of the follow-the-leader path. About 0.2 s of computation for the whole helix.
 //
 // Setup-time code: it allocates the result and throws std::invalid_argument on bad input.
 
