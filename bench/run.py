@@ -547,7 +547,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--repeats", type=int, default=21, help="timed batches per measurement")
     parser.add_argument("--quick", action="store_true", help="a smoke run: fewer repeats and tip points")
     parser.add_argument("--json", type=Path, default=None, help="also write every number to this file")
-    sections = ("planner", "can")
+    sections = ("planner", "can", "continuous")
     parser.add_argument("--only", choices=sections, default=None, help="run only this section")
     parser.add_argument(
         "--skip", choices=sections, action="append", default=[], help="leave this section out"
@@ -646,6 +646,17 @@ def can_section(args, unbuilt: list[str]) -> tuple[str, dict]:
     return can_bench.report(sim, rt, plans, markdown, floor), numbers
 
 
+def continuous_section() -> tuple[str, dict]:
+    """The continuous-motion benchmarks (issue 11, bench/continuous_bench.py): tables, numbers."""
+    if str(Path(__file__).parent) not in sys.path:
+        sys.path.insert(0, str(Path(__file__).parent))
+    import continuous_bench
+
+    log("continuous: the helix stop-and-go, continuous and by toppra; CSP bus load")
+    numbers = continuous_bench.run()
+    return continuous_bench.report(numbers, markdown), numbers
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     started = time.perf_counter()
@@ -657,7 +668,7 @@ def main(argv: list[str] | None = None) -> int:
     targets = [t for s, t in (("planner", "planner_bench"), ("can", "can_bench")) if s in args.sections]
     optional = ("serpentine-can", "serpentine-can-sim") if "can" in args.sections and args.rt_steps else ()
     unbuilt: list[str] = []
-    if not args.no_build:
+    if not args.no_build and targets:
         unbuilt = build_cpp(args.build_dir, targets, optional)
 
     texts, numbers, verdicts, compiler = [], {}, {}, ""
@@ -672,6 +683,9 @@ def main(argv: list[str] | None = None) -> int:
         text, numbers["can"] = can_section(args, unbuilt)
         texts.append(text)
         compiler = compiler or f"{numbers['can']['simulated']['build']['compiler']}"
+    if "continuous" in args.sections:
+        text, numbers["continuous"] = continuous_section()
+        texts.append(text)
 
     cpu = _cpu_model()
     print(
