@@ -12,7 +12,7 @@ from serpentine import can as scan  # noqa: E402
 from serpentine import plan as splan  # noqa: E402
 from serpentine import scenarios  # noqa: E402
 from serpentine.cli import main  # noqa: E402
-from serpentine.cli_run import ProgressBar  # noqa: E402
+from serpentine.cli.run import ProgressBar  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from serpentine import cli
+from serpentine.cli import follow as cli_follow
 from serpentine.cli import main
 from serpentine.plan import read_plan
 
@@ -118,7 +118,7 @@ def test_a_long_follow_shows_progress_on_a_terminal(monkeypatch, capsys, tmp_pat
     f = tmp_path / "line.csv"
     f.write_text("0,1200,0\n0,1500,0\n")
     terminal = _Terminal()
-    monkeypatch.setattr(cli, "PROGRESS_MIN_STEPS", 100)
+    monkeypatch.setattr(cli_follow, "PROGRESS_MIN_STEPS", 100)
     monkeypatch.setattr(sys, "stderr", terminal)
     assert main(["follow", str(f), "--step", "0.05"]) == 0  # 7800 steps
     assert "follow" in terminal.getvalue() and "step" in terminal.getvalue()

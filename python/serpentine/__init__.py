@@ -7,7 +7,7 @@ radians, stored per joint as (yaw alpha, pitch theta).
 
 from . import analysis, baselines, encoders, plan, scenarios
 from .cables import axis_counts, cable_angles, cable_displacements, cable_jacobian, counts_to_mm
-from .errors import CableSolveError, InputError, ManipulatorError
+from .errors import CableSolveError, InputError, ManipulatorError, SerpentineError
 from .kinematics import (
     LimitViolation,
     bend_angles,
@@ -48,4 +48,5 @@ __all__ = [
     "InputError",
     "ManipulatorError",
     "CableSolveError",
+    "SerpentineError",
 ]

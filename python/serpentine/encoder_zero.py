@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .encoders import EncoderChain, Sampler
-from .errors import InputError, ManipulatorError
+from .errors import InputError, ManipulatorError, SerpentineError
 from .manipulator import ENCODER_COUNTS, Manipulator
 
 __all__ = [
@@ -42,7 +42,7 @@ OUTLIER_COUNTS = 16
 MIN_ACCEPTED_FRACTION = 0.5
 
 
-class ZeroingError(ValueError):
+class ZeroingError(SerpentineError):
     """Too few usable samples to tell the zero offsets: the chain or the arm is not ready."""
 
 

@@ -77,7 +77,7 @@ import numpy as np
 
 from . import _core
 from ._arrays import as_array
-from .errors import InputError
+from .errors import InputError, SerpentineError
 from .manipulator import AXES, Manipulator
 
 __all__ = [
@@ -131,7 +131,7 @@ _LOG_FORMAT = "serpentine-encoder-log"
 _LOG_VERSION = 1
 
 
-class EncoderFault(ValueError):
+class EncoderFault(SerpentineError):
     """A window (or a sample) was rejected.
 
     Attributes

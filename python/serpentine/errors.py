@@ -1,16 +1,23 @@
-"""The exceptions of serpentine. Each is a ``ValueError`` so that callers catching bad input
-with ``except ValueError`` catch these too."""
+"""The exceptions of serpentine. Every exception the package raises on purpose derives from
+:class:`SerpentineError`, a ``ValueError``, so that ``except SerpentineError`` catches them all
+and callers catching bad input with ``except ValueError`` catch them too. (The few that report a
+failure at run time rather than bad input, such as ``HistoryError``, are ``RuntimeError`` s as
+well.)"""
 
 from __future__ import annotations
 
-__all__ = ["InputError", "ManipulatorError", "CableSolveError"]
+__all__ = ["SerpentineError", "InputError", "ManipulatorError", "CableSolveError"]
 
 
-class InputError(ValueError):
+class SerpentineError(ValueError):
+    """The base of every exception serpentine raises on purpose."""
+
+
+class InputError(SerpentineError):
     """An array argument of the wrong shape, dtype or content (NaN, infinity)."""
 
 
-class ManipulatorError(ValueError):
+class ManipulatorError(SerpentineError):
     """A manipulator description value outside what is allowed.
 
     Attributes
@@ -28,5 +35,5 @@ class ManipulatorError(ValueError):
         super().__init__(f"{field} = {value!r}: expected {allowed}")
 
 
-class CableSolveError(ValueError):
+class CableSolveError(SerpentineError):
     """The cable inverse found no angles that reproduce the given cable displacements."""

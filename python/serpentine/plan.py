@@ -100,7 +100,7 @@ import numpy as np
 
 from . import _core
 from ._arrays import as_array
-from .errors import ManipulatorError
+from .errors import ManipulatorError, SerpentineError
 from .manipulator import Manipulator, _toml_value
 
 __all__ = [
@@ -143,7 +143,7 @@ _COMMENT = (
 )
 
 
-class PlanFileError(ValueError):
+class PlanFileError(SerpentineError):
     """A plan file that is malformed or inconsistent.
 
     Attributes

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _core
 from ._arrays import as_array
-from .errors import InputError
+from .errors import InputError, SerpentineError
 from .manipulator import Manipulator
 
 __all__ = ["Planner", "Arrangement", "PlanningError", "FeasibilityReport", "MAX_FOLLOW_STEPS", "MIN_STEP"]
@@ -29,7 +29,7 @@ MIN_STEP = float(_core.min_step)
 _PROGRESS_SLICE = 2000
 
 
-class PlanningError(ValueError):
+class PlanningError(SerpentineError):
     """A refused planner step. The planner's state is unchanged.
 
     Attributes

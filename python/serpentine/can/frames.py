@@ -4,13 +4,14 @@ opening a python-can bus from an ``INTERFACE:CHANNEL`` string."""
 from __future__ import annotations
 
 from .._core import canopen as _co
+from ..errors import SerpentineError
 
 __all__ = ["CanFrame", "UnsupportedFrame", "to_message", "from_message", "parse_bus_spec", "open_bus"]
 
 CanFrame = _co.CanFrame
 
 
-class UnsupportedFrame(ValueError):
+class UnsupportedFrame(SerpentineError):
     """A python-can message CANopen (and so :class:`CanFrame`) cannot carry: an error frame, a
     remote frame, a 29-bit id, CAN FD. ``kind`` names which."""
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
+from ..errors import SerpentineError
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "HistoryError", "HistoryRow", "History"]
 
@@ -77,7 +78,7 @@ CREATE TABLE IF NOT EXISTS events (
 """
 
 
-class HistoryError(RuntimeError):
+class HistoryError(SerpentineError, RuntimeError):
     """The history database cannot be opened, is another program's, or a write failed."""
 
 

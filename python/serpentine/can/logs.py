@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._core import canopen as _co
+from ..errors import SerpentineError
 from .frames import CanFrame, UnsupportedFrame, from_message
 
 __all__ = [
@@ -69,7 +70,7 @@ __all__ = [
 FORMATS = ("candump", "asc", "python-can")
 
 
-class LogSyntaxError(ValueError):
+class LogSyntaxError(SerpentineError):
     """A log line that is not a frame of the format.
 
     Attributes

@@ -14,7 +14,7 @@ import sys
 import threading
 from pathlib import Path
 
-from ..cli_types import positive_float, positive_int
+from ..cli.types import positive_float, positive_int
 
 __all__ = ["add_view_command", "add_view_option", "source_from_args", "open_beside", "hold"]
 
@@ -82,14 +82,14 @@ def add_view_command(sub) -> argparse.ArgumentParser:
 def source_from_args(args):
     """The Track or HistoryFollower that ``serpentine view`` options name (a scenario or a CSV is
     resolved as ``serpentine follow`` resolves it)."""
-    from ..cli import _follow_setup
+    from ..cli.follow import follow_setup
     from ..scenarios import SCENARIOS
     from .sources import open_source
 
     scenario = None
     if args.source in SCENARIOS or args.source.lower().endswith(".csv"):
         args.scenario = args.source
-        scenario = _follow_setup(args)
+        scenario = follow_setup(args)
     return open_source(args.source, scenario=scenario, encoder_log=args.encoders, drive_log=args.drives)
 
 

@@ -19,7 +19,7 @@ import math
 import sys
 import time
 
-from .view import add_view_option, hold, open_beside
+from ..view import add_view_option, hold, open_beside
 
 __all__ = ["add_parser", "ProgressBar"]
 
@@ -162,8 +162,8 @@ class ProgressBar:
 
 
 def _cmd_run(args) -> int:
-    from . import can as scan
-    from .plan import PlanFileError, read_plan
+    from .. import can as scan
+    from ..plan import PlanFileError, read_plan
 
     if not args.simulate and args.bus is None:
         print(

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from .cli_types import UsageError, output_file, positive_float, positive_int
+from .types import UsageError, output_file, positive_float, positive_int
 
 __all__ = ["add_parser"]
 
@@ -32,15 +32,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _cmd_init(args) -> int:
-    from .cli import _resized
-    from .manipulator import Manipulator
+    from ..manipulator import Manipulator
+    from .follow import resized
 
     path = output_file(args.file, "FILE")
     if path.exists() and not args.force:
         raise UsageError(f"{path} exists: not overwritten (--force overwrites it)")
     m = Manipulator.prototype()
     if args.sections is not None or args.length is not None:
-        m = _resized(m, args.sections or m.sections, args.length or float(m.length[0]))
+        m = resized(m, args.sections or m.sections, args.length or float(m.length[0]))
     path.write_text(m.to_toml(), encoding="utf-8")
     what = "the prototype" if m == Manipulator.prototype() else "an arm"
     keys = sum(len(table) for table in m.to_dict().values())

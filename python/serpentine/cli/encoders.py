@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-from .cli_types import UsageError, nonnegative_float, positive_float, positive_int
+from .types import UsageError, nonnegative_float, positive_float, positive_int
 
 __all__ = ["add_parser"]
 
@@ -81,7 +81,7 @@ def _raw_count(text: str) -> int:
 
 def _ft232h(args, m, chain):
     """The FT232H transport; UsageError when it cannot be opened."""
-    from .encoders import FT232HTransport
+    from ..encoders import FT232HTransport
 
     try:
         return FT232HTransport(
@@ -94,8 +94,8 @@ def _ft232h(args, m, chain):
 
 
 def _cmd_encoders(args) -> int:
-    from .encoders import EncoderChain, EncoderLogWriter, Sampler
-    from .manipulator import Manipulator
+    from ..encoders import EncoderChain, EncoderLogWriter, Sampler
+    from ..manipulator import Manipulator
 
     if args.zero:
         return _cmd_zero(args)
@@ -144,9 +144,9 @@ def _cmd_encoders(args) -> int:
 
 def _simulation(m, chain, args):
     """The simulated transport, and a ``before(i)`` moving a simulated arm along the scenario."""
-    from . import scenarios
-    from .encoders import SimulatedTransport
-    from .simulated_arm import SimulatedArm
+    from .. import scenarios
+    from ..encoders import SimulatedTransport
+    from ..simulated_arm import SimulatedArm
 
     scenario = scenarios.get(args.scenario)
     if args.manipulator is not None:
@@ -171,9 +171,9 @@ def _simulation(m, chain, args):
 
 def _cmd_zero(args) -> int:
     """``--zero``: measure the straight arm's zero offsets and write them into the file."""
-    from .encoder_zero import ZeroingError, measure_zero_offsets, write_zero_offsets
-    from .encoders import EncoderChain, SimulatedTransport
-    from .manipulator import Manipulator
+    from ..encoder_zero import ZeroingError, measure_zero_offsets, write_zero_offsets
+    from ..encoders import EncoderChain, SimulatedTransport
+    from ..manipulator import Manipulator
 
     if args.manipulator is None:
         raise UsageError(

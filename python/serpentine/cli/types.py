@@ -9,6 +9,8 @@ import math
 import os
 from pathlib import Path
 
+from ..errors import SerpentineError
+
 __all__ = [
     "UsageError",
     "finite_float",
@@ -20,7 +22,7 @@ __all__ = [
 ]
 
 
-class UsageError(ValueError):
+class UsageError(SerpentineError):
     """The command line asks for something that cannot be done as asked (an option combination,
     an output path that cannot be written): ``serpentine`` exits 2, as for a bad argument."""
 
