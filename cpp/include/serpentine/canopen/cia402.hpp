@@ -262,6 +262,9 @@ constexpr std::optional<std::uint16_t> controlword_towards_operation_enabled(
 namespace operation_mode {
 inline constexpr std::int8_t none = 0;
 inline constexpr std::int8_t profile_position = 1;
+inline constexpr std::int8_t cyclic_synchronous_position = 8;  ///< CSP: a 0x607A every SYNC
+/// 0x6502 bit of cyclic synchronous position (bit 0 is profile position).
+inline constexpr std::uint32_t csp_supported_bit = 1u << 7;
 }  // namespace operation_mode
 
 /// Object indices of the CiA 402 and CiA 301 objects a bring-up touches.

@@ -31,6 +31,13 @@
 //   starting from a factory map unlike the controller's (`pdo_map`). An RPDO shorter than its
 //   mapping is not processed (EMCY 0x8210); a TPDO goes out on every n-th SYNC (type 1..240) or
 //   when its data change (254/255).
+// - Cyclic synchronous position (0x6060 = 8, when 0x6502 has bit 7): in operation enabled every
+//   new 0x607A (RPDO or SDO) is reached linearly over one interpolation period 0x60C2 from where
+//   the demand is, no faster than 0x607F (a slower interpolation, and the lag it leaves, is
+//   the following error: statusword bit 13 and EMCY 0x8611 when the part of the previous
+//   set-point not reached when the next arrives exceeds 0x6065). A target outside 0x607D is
+//   clamped to it (statusword bit 11). Statusword bit 12 = following the command. Quick stop
+//   ramps down from the current CSP velocity with 0x6085 (or 0x6084); halt is not modelled.
 // - Motion is closed-form in time, so results do not depend on how often `tick` is called.
 //
 // Nothing allocates after construction and nothing throws: the outbox is a fixed array.
@@ -171,7 +178,8 @@ class DriveSimulator {
         std::abs(static_cast<std::int64_t>(position_actual()) - active_target_) <= config_.position_window;
     if (halted_ ? still : still && at_target) word |= statusword::target_reached;
     if (internal_limit_) word |= statusword::internal_limit_active;
-    if (set_point_acknowledged_) word |= statusword::set_point_acknowledge;
+    // In CSP bit 12 says the drive follows the command value.
+    if (set_point_acknowledged_ || in_csp()) word |= statusword::set_point_acknowledge;
     if (following_error_active()) word |= statusword::following_error;
     return word;
   }
@@ -336,6 +344,13 @@ class DriveSimulator {
   void stop_at_once(std::int64_t now_ns) noexcept;
   void update_motion(std::int64_t now_ns) noexcept;
   void enter_fault(std::int64_t now_ns, std::uint16_t code) noexcept;
+  // Cyclic synchronous position (detail/drive_simulator_csp.hpp).
+  bool in_csp() const noexcept {
+    return mode_ == operation_mode::cyclic_synchronous_position && state_ == DriveState::operation_enabled;
+  }
+  detail::MotionSample current_motion(std::int64_t now_ns) const noexcept;
+  void csp_hold(std::int64_t now_ns, double position) noexcept;
+  void csp_command(std::int64_t now_ns) noexcept;
   bool following_error_active() const noexcept;
   void update_following_error(std::int64_t now_ns) noexcept;
   DriveConfig config_;
@@ -379,6 +394,12 @@ class DriveSimulator {
   std::int64_t fault_reaction_end_ns_ = 0;
   std::int32_t following_lag_ = 0;
   bool following_error_reported_ = false;
+  // CSP: the demand runs linearly from csp_from_ to csp_to_ between the two instants.
+  std::uint8_t interpolation_value_ = 1;
+  std::int8_t interpolation_index_ = -3;
+  double csp_from_ = 0, csp_to_ = 0;
+  std::int64_t csp_start_ns_ = 0, csp_end_ns_ = 0;
+  double csp_lag_ = 0;  // counts of the previous set-point not reached when the next came
 
   // Fault injection.
   std::uint32_t drop_count_ = 0, push_back_count_ = 0;
@@ -396,5 +417,6 @@ class DriveSimulator {
 
 // The definitions of the drive's parts, one concept each.
 #include "serpentine/canopen/detail/drive_simulator_cia402.hpp"
+#include "serpentine/canopen/detail/drive_simulator_csp.hpp"
 #include "serpentine/canopen/detail/drive_simulator_nmt.hpp"
 #include "serpentine/canopen/detail/drive_simulator_objects.hpp"

@@ -28,12 +28,14 @@ struct DriveConfig {
   std::uint32_t position_window = 0;              ///< |actual - target| for target reached
   std::int32_t min_position_limit = std::numeric_limits<std::int32_t>::min();
   std::int32_t max_position_limit = std::numeric_limits<std::int32_t>::max();
-  std::int64_t fault_reaction_ns = 1'000'000;  ///< time spent in fault reaction active
-  std::uint8_t consumer_entries = 2;           ///< 0x1016:0 (1..4)
-  std::uint32_t other_consumer = 0;            ///< 0x1016:2 as shipped (another node watched)
-  PdoMap pdo_map = PdoMap::factory;            ///< the PDOs it starts with
-  std::uint32_t supported_modes = 0x1;         ///< 0x6502: profile position only
-  std::int64_t mode_switch_ns = 0;             ///< 0x6061 follows 0x6060 this much later
+  std::int64_t fault_reaction_ns = 1'000'000;   ///< time spent in fault reaction active
+  std::uint8_t consumer_entries = 2;            ///< 0x1016:0 (1..4)
+  std::uint32_t other_consumer = 0;             ///< 0x1016:2 as shipped (another node watched)
+  PdoMap pdo_map = PdoMap::factory;             ///< the PDOs it starts with
+  std::uint32_t supported_modes = 0x1;          ///< 0x6502: profile position only (0x81: and CSP)
+  std::uint8_t interpolation_period_value = 1;  ///< 0x60C2:1 (CSP)
+  std::int8_t interpolation_period_index = -3;  ///< 0x60C2:2: the period is value x 10^index s
+  std::int64_t mode_switch_ns = 0;              ///< 0x6061 follows 0x6060 this much later
   /// Objects this drive lacks (abort 0x06020000), e.g. 0x607F and 0x605A; 0 = unused slot.
   std::array<std::uint16_t, 8> absent_objects{};
 };

@@ -44,6 +44,9 @@ inline constexpr ObjectEntry drive_objects[] = {
     {0x6083, 0, 4, Access::read_write},  // profile acceleration
     {0x6084, 0, 4, Access::read_write},  // profile deceleration
     {0x6085, 0, 4, Access::read_write},  // quick stop deceleration
+    {0x60C2, 0, 1, Access::read_only},   // interpolation time period: number of entries
+    {0x60C2, 1, 1, Access::read_write},  // interpolation time period value
+    {0x60C2, 2, 1, Access::read_write},  // interpolation time index (10^index s)
     {0x6502, 0, 4, Access::read_only},   // supported drive modes
 };
 

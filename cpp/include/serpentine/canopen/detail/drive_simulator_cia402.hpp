@@ -12,6 +12,10 @@ inline void DriveSimulator::apply_controlword(std::uint16_t word, std::int64_t n
   const std::uint16_t previous = controlword_;
   controlword_ = word;
   const DriveState before = state_;
+  // Where the axis is before the state changes (in CSP that is the interpolation, which the
+  // new state may no longer run): quick stop and stop start from it.
+  const bool was_csp = in_csp();
+  const detail::MotionSample was = current_motion(now_ns);
   if (state_ == DriveState::fault) {
     if (!fault_reset_edge(previous, word)) return;  // a fault only listens to the reset edge
     state_ = DriveState::switch_on_disabled;        // transition 15
@@ -24,19 +28,21 @@ inline void DriveSimulator::apply_controlword(std::uint16_t word, std::int64_t n
   // Twice, so that 0x0F in ready to switch on goes through 3 and then 4.
   state_ = next_state(next_state(state_, command), command);
   if (before == DriveState::operation_enabled && state_ == DriveState::quick_stop_active) {
-    const detail::MotionSample now = profile_.at(now_ns);
+    const detail::MotionSample now = was;
     profile_.plan_stop(now_ns, now.position, now.velocity,
                        quick_stop_option_ == 1 ? profile_deceleration_ : quick_stop_deceleration_);
     quick_stopping_ = true;
     set_point_buffered_ = false;
   } else if (before != state_ &&
              (before == DriveState::operation_enabled || before == DriveState::quick_stop_active)) {
+    if (was_csp) profile_.hold(was.position);
     stop_at_once(now_ns);
   }
   if (state_ == DriveState::operation_enabled) {
     if (before != DriveState::operation_enabled) {
       halted_ = false;
       set_point_buffered_ = false;
+      csp_hold(now_ns, profile_.at(now_ns).position);  // CSP starts from rest where it is
     }
     apply_profile_position_bits(previous, word, now_ns);
   } else {
@@ -102,13 +108,22 @@ inline void DriveSimulator::start_move(std::int64_t start_ns, std::int32_t targe
 }
 
 inline void DriveSimulator::stop_at_once(std::int64_t now_ns) noexcept {
-  profile_.hold(profile_.at(now_ns).position);
+  const double here = current_motion(now_ns).position;
+  profile_.hold(here);
+  csp_hold(now_ns, here);
   quick_stopping_ = false;
   halted_ = false;
   set_point_buffered_ = false;
 }
 
 inline void DriveSimulator::update_motion(std::int64_t now_ns) noexcept {
+  if (in_csp()) {
+    const detail::MotionSample sample = current_motion(now_ns);
+    position_ = sample.position;
+    velocity_ = sample.velocity;
+    moving_ = !sample.done;
+    return;
+  }
   detail::MotionSample sample = profile_.at(now_ns);
   if (sample.done) {
     if (quick_stopping_) {
@@ -139,8 +154,9 @@ inline void DriveSimulator::enter_fault(std::int64_t now_ns, std::uint16_t code)
 }
 
 inline bool DriveSimulator::following_error_active() const noexcept {
-  return state_ == DriveState::operation_enabled && following_error_window_ != 0xFFFFFFFFu &&
-         std::abs(static_cast<std::int64_t>(following_lag_)) > following_error_window_;
+  if (state_ != DriveState::operation_enabled || following_error_window_ == 0xFFFFFFFFu) return false;
+  const double lag = std::abs(static_cast<double>(following_lag_)) + (in_csp() ? csp_lag_ : 0.0);
+  return lag > static_cast<double>(following_error_window_);
 }
 
 inline void DriveSimulator::update_following_error(std::int64_t now_ns) noexcept {

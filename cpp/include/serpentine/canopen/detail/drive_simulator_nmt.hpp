@@ -37,6 +37,11 @@ inline void DriveSimulator::reset_application() noexcept {
   profile_deceleration_ = config_.profile_deceleration;
   max_profile_velocity_ = config_.max_profile_velocity;
   following_error_window_ = config_.following_error_window;
+  interpolation_value_ = config_.interpolation_period_value;
+  interpolation_index_ = config_.interpolation_period_index;
+  csp_from_ = csp_to_ = position_;
+  csp_start_ns_ = csp_end_ns_ = 0;
+  csp_lag_ = 0;
   min_position_limit_ = config_.min_position_limit;
   max_position_limit_ = config_.max_position_limit;
   error_register_ = 0;

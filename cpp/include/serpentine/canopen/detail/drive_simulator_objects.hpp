@@ -62,7 +62,7 @@ inline void DriveSimulator::handle_rpdo(const CanFrame& frame, std::int64_t now_
   }
   // Everything but the controlword first, so that a new set-point sees its target (cia402.hpp).
   std::size_t at = 0;
-  bool have_controlword = false;
+  bool have_controlword = false, have_target = false;
   std::uint16_t word = 0;
   for (std::size_t k = 0; k < c->count; ++k) {
     const std::uint32_t e = c->entries[k];
@@ -75,11 +75,13 @@ inline void DriveSimulator::handle_rpdo(const CanFrame& frame, std::int64_t now_
       word = static_cast<std::uint16_t>(value);
     } else if (index == object::target_position) {
       target_position_ = static_cast<std::int32_t>(value);
+      have_target = true;
     } else {
       write_object(index, 0, value, 0, now_ns);  // refused values are dropped, as by a drive
     }
   }
   if (have_controlword) apply_controlword(word, now_ns);
+  if (have_target && in_csp()) csp_command(now_ns);
 }
 
 inline void DriveSimulator::handle_sdo(const CanFrame& frame, std::int64_t now_ns) noexcept {
@@ -162,6 +164,10 @@ inline std::uint32_t DriveSimulator::read_object(std::uint16_t index, std::uint8
       return quick_stop_deceleration_;
     case 0x6502:
       return config_.supported_modes;
+    case 0x60C2:
+      return sub == 0   ? 2u
+             : sub == 1 ? interpolation_value_
+                        : static_cast<std::uint8_t>(interpolation_index_);
     case 0x6041:
       return statusword();
     case 0x6060:
@@ -234,13 +240,29 @@ inline std::uint32_t DriveSimulator::write_object(std::uint16_t index, std::uint
       apply_controlword(static_cast<std::uint16_t>(raw), now_ns);
       return 0;
     case 0x6060:
-      if (value != operation_mode::none && value != operation_mode::profile_position)
+      if (value != operation_mode::none && value != operation_mode::profile_position &&
+          !(value == operation_mode::cyclic_synchronous_position &&
+            (config_.supported_modes & operation_mode::csp_supported_bit)))
         return sdo_abort::value_range;
       if (value != mode_) {
         previous_mode_ = mode_of_operation_display();
         mode_set_ns_ = now_ns;
+        // The new mode starts from where the axis is, at rest in the new mode's terms.
+        const detail::MotionSample here = current_motion(now_ns);
+        profile_.hold(here.position);
+        csp_hold(now_ns, here.position);
       }
       mode_ = static_cast<std::int8_t>(value);
+      return 0;
+    case 0x60C2:
+      if (sub == 1) {
+        if (raw == 0) return sdo_abort::value_too_low;
+        interpolation_value_ = static_cast<std::uint8_t>(raw);
+      } else {
+        const auto index = static_cast<std::int8_t>(raw);
+        if (index < -6 || index > 0) return sdo_abort::value_range;  // 1 us .. 255 s
+        interpolation_index_ = index;
+      }
       return 0;
     case 0x6065:
       following_error_window_ = raw;
@@ -249,6 +271,7 @@ inline std::uint32_t DriveSimulator::write_object(std::uint16_t index, std::uint
       if (value < min_position_limit_) return sdo_abort::value_too_low;
       if (value > max_position_limit_) return sdo_abort::value_too_high;
       target_position_ = value;
+      if (in_csp()) csp_command(now_ns);
       return 0;
     case 0x607D:
       // Min > max is not refused: the two are written one at a time and may cross on the way.
