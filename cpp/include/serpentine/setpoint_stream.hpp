@@ -14,7 +14,8 @@
 //   s.end()           // no more waypoints for now: the last one becomes reachable (a stop);
 //                     // later pushes start a new run from it (the axes stop there first)
 //   s.halt()          // decelerate along the path as hard as the limits allow, from this
-//                     // period on; the waypoints not reached are kept
+//                     // period on; the waypoints not reached are kept (so a full stream
+//                     // stays full while halted)
 //   s.resume()        // after halt(): continue along the path from where the axes stopped
 //   s.next(position, velocity)  // advance one period: the set-points (counts, as doubles:
 //                     // round them for 0x607A) and the axis velocities (counts/s, for 0x60B1)
