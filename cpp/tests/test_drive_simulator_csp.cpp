@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <vector>
 
+#include "plan_fixture.hpp"
 #include "serpentine/canopen/cia402.hpp"
 #include "serpentine/canopen/drive_simulator.hpp"
 #include "serpentine/canopen/emcy.hpp"
@@ -140,6 +143,49 @@ TEST(DriveSimulatorCsp, FollowsASetPointStreamWithoutError) {
     EXPECT_FALSE(d.sim.statusword() & statusword::following_error) << "period " << k;
   }
   EXPECT_EQ(d.sim.position_actual(), 9000);
+}
+
+}  // namespace
+
+namespace {
+
+// A plan's set-points through the stream, one 0x607A per 1 ms SYNC to each of the 19 simulated
+// CSP drives: every drive ends on its last target with no following error, and no drive ever
+// runs faster than its limit (plus the one count per period that whole counts may add).
+TEST(DriveSimulatorCsp, NineteenDrivesRunAPlanContinuously) {
+  const serpentine::Plan plan = serpentine::test::make_plan(40);
+  const int axes = static_cast<int>(plan.target.cols());
+  std::vector<std::unique_ptr<Drive>> drives;
+  for (int i = 0; i < axes; ++i) {
+    DriveConfig c = csp_drive();
+    c.node_id = static_cast<std::uint8_t>(i + 1);
+    c.initial_position = static_cast<std::int32_t>(plan.target(0, i));
+    c.max_profile_velocity = static_cast<std::uint32_t>(plan.limits.max_velocity[i]);
+    drives.push_back(std::make_unique<Drive>(c));
+    drives.back()->enable_csp();
+  }
+  const Eigen::MatrixXd w = plan.target.cast<double>().transpose();
+  serpentine::SetpointStream stream(plan.limits.max_velocity, plan.limits.max_acceleration, w.col(0),
+                                    {1e-3, 64, 16, 0.97});
+  for (Eigen::Index k = 1; k < w.cols(); ++k) stream.push(w.col(k));
+  stream.end();
+  Eigen::VectorXd p(axes), vel(axes);
+  int periods = 0;
+  for (; periods < 100000 && !(stream.idle() && periods > 0); ++periods) {
+    stream.next(p, vel);
+    for (int i = 0; i < axes; ++i) {
+      Drive& d = *drives[i];
+      ASSERT_EQ(
+          d.write(0x607A, 0, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(p[i]))), 4),
+          0u);
+      d.step(1 * ms);
+      ASSERT_LE(std::abs(d.sim.demand_velocity()), plan.limits.max_velocity[i] + 1000.0) << "axis " << i;
+      ASSERT_FALSE(d.sim.statusword() & statusword::following_error) << "axis " << i << " period " << periods;
+    }
+  }
+  for (int i = 0; i < axes; ++i)
+    EXPECT_EQ(drives[i]->sim.position_actual(), plan.target(plan.steps() - 1, i));
+  EXPECT_LT(periods * 1e-3, plan.duration.sum() / 2) << "stop-and-go " << plan.duration.sum() << " s";
 }
 
 }  // namespace
