@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <random>
+#include <tuple>
 
 #include "serpentine/motion.hpp"
 #include "test_support.hpp"
@@ -63,6 +64,40 @@ TEST(MotionProfile, DurationIsTheDriveTrapezoid) {
   EXPECT_DOUBLE_EQ(profile_duration(100, 200, 400), 1.0);
   EXPECT_EQ(profile_duration(0, 0, 0), 0.0);
   EXPECT_TRUE(std::isinf(profile_duration(5, 0, 10)));
+}
+
+TEST(MotionProfile, TrapezoidPositionRunsTheProfileOntoItsTarget) {
+  // d = 10000, v = 1000, a = 2000: ramps of 0.5 s (250 counts each), cruise until 10 s, end at 10.5 s.
+  EXPECT_EQ(trapezoid_position(10000, 1000, 2000, -1.0), 0.0);
+  EXPECT_EQ(trapezoid_position(10000, 1000, 2000, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(trapezoid_position(10000, 1000, 2000, 0.25), 0.5 * 2000 * 0.25 * 0.25);
+  EXPECT_DOUBLE_EQ(trapezoid_position(10000, 1000, 2000, 0.5), 250.0);
+  EXPECT_DOUBLE_EQ(trapezoid_position(10000, 1000, 2000, 5.0), 250.0 + 4500.0);
+  EXPECT_DOUBLE_EQ(trapezoid_position(10000, 1000, 2000, 10.25), 10000.0 - 0.5 * 2000 * 0.25 * 0.25);
+  EXPECT_EQ(trapezoid_position(10000, 1000, 2000, 10.5), 10000.0);
+  EXPECT_EQ(trapezoid_position(10000, 1000, 2000, 99.0), 10000.0);
+  EXPECT_DOUBLE_EQ(trapezoid_position(-10000, 1000, 2000, 5.0), -4750.0);  // signed as the move
+  // A triangle (d = 100, a = 400: peak 200 at 0.5 s, end at 1 s), symmetric about its middle.
+  EXPECT_DOUBLE_EQ(trapezoid_position(100, 1000, 400, 0.5), 50.0);
+  EXPECT_DOUBLE_EQ(trapezoid_position(100, 1000, 400, 0.25) + trapezoid_position(100, 1000, 400, 0.75),
+                   100.0);
+  // No move, or a profile that cannot move, stays where it is.
+  EXPECT_EQ(trapezoid_position(0, 1000, 2000, 1.0), 0.0);
+  EXPECT_EQ(trapezoid_position(500, 0, 2000, 1.0), 0.0);
+  EXPECT_EQ(trapezoid_position(500, 1000, 0, 1.0), 0.0);
+  // Continuous and monotonic, ending on the target at profile_duration.
+  for (const auto& [d, v, a] :
+       {std::tuple{10000, 1000, 2000}, std::tuple{100, 1000, 400}, std::tuple{7, 3, 11}}) {
+    const double total = profile_duration(d, v, a);
+    double last = 0;
+    for (int i = 0; i <= 1000; ++i) {
+      const double p = trapezoid_position(d, v, a, total * i / 1000.0);
+      EXPECT_GE(p, last - 1e-9) << d << " " << i;
+      EXPECT_LE(p - last, static_cast<double>(v) * total / 1000.0 + 1e-9) << d << " " << i;
+      last = p;
+    }
+    EXPECT_NEAR(last, d, 1e-9);
+  }
 }
 
 TEST(MotionProfile, ExhaustiveSearchAgreesWithBruteForce) {

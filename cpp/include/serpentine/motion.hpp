@@ -164,6 +164,29 @@ inline double profile_duration(std::int64_t distance, std::int64_t velocity,
   return d * a >= v * v ? d / v + v / a : 2.0 * std::sqrt(d / a);
 }
 
+/// Where a drive is, in counts from its start (signed as `distance`), `t` s into that rest-to-rest
+/// profile: accelerating at `acceleration` to `velocity` (or to the peak of a triangle when the
+/// move is too short to reach it), cruising, then decelerating onto `distance` at
+/// `profile_duration`. 0 before the start, and for a profile that cannot move (velocity or
+/// acceleration <= 0); `distance` once the profile is over.
+inline double trapezoid_position(std::int64_t distance, std::int64_t velocity, std::int64_t acceleration,
+                                 double t) noexcept {
+  const double d = static_cast<double>(distance < 0 ? -distance : distance);
+  if (d == 0 || velocity <= 0 || acceleration <= 0 || !(t > 0)) return 0.0;
+  const double a = static_cast<double>(acceleration);
+  const double v = std::min(static_cast<double>(velocity), std::sqrt(d * a));  // the peak
+  const double ramp = v / a, total = d / v + ramp;
+  double travel = d;
+  if (t < ramp)
+    travel = 0.5 * a * t * t;
+  else if (t < total - ramp)
+    travel = 0.5 * v * ramp + v * (t - ramp);
+  else if (t < total)
+    travel = d - 0.5 * a * (total - t) * (total - t);
+  travel = std::min(travel, d);
+  return distance < 0 ? -travel : travel;
+}
+
 /// An integer profile (1 <= v <= max_velocity, 1 <= a <= max_acceleration) for `distance`
 /// counts that ends within [earliest, latest] s, or false when there is none. Exhaustive: every
 /// velocity is tried (for each, the accelerations that can end in the window are known in closed

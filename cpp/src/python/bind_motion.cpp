@@ -2,6 +2,7 @@
 // bindings. serpentine.plan builds the Pythonic layer on these.
 
 #include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 #include <algorithm>
@@ -256,6 +257,15 @@ void bind_motion(py::module_& m) {
       py::arg("distance"), py::arg("velocity"), py::arg("acceleration"),
       "How long each drive takes (s) to move distance counts from rest to rest with the given profile\n"
       "velocity and acceleration (elementwise; 0 for no move, inf when it could never end).");
+
+  m.def("trapezoid_position",
+        py::vectorize([](std::int64_t distance, std::int64_t velocity, std::int64_t acceleration, double t) {
+          return trapezoid_position(distance, velocity, acceleration, t);
+        }),
+        py::arg("distance"), py::arg("velocity"), py::arg("acceleration"), py::arg("t"),
+        "Where a drive is (counts from its start, signed as distance) t s into the rest-to-rest profile of\n"
+        "distance counts with the given profile velocity and acceleration (numpy broadcasting; 0 before the\n"
+        "start or for a profile that cannot move, distance once it is over).");
 
   m.def(
       "find_profile_ending_within",

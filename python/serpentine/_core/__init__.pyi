@@ -7,7 +7,7 @@ import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
+__all__: list[str] = ['FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian', 'trapezoid_position']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -388,6 +388,12 @@ def software_position_limits(model: Model) -> tuple[typing.Annotated[numpy.typin
 def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, n]"]:
     """
     Tip Jacobian (6, 2N): linear rows then angular rows.
+    """
+def trapezoid_position(distance: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
+    """
+    Where a drive is (counts from its start, signed as distance) t s into the rest-to-rest profile of
+    distance counts with the given profile velocity and acceleration (numpy broadcasting; 0 before the
+    start or for a profile that cannot move, distance once it is over).
     """
 LARGEST_NODE_ID: int = 127
 MAX_COUNTS_PER_REV: int = 4294967295

@@ -24,20 +24,21 @@ from __future__ import annotations
 import copy
 import errno
 import math
-import queue
 import signal
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import can
 
 from .. import plan as _plan
 from .._core import canopen as _co
+from .following import FollowingErrorMeter
 from .frames import CanFrame, UnsupportedFrame, from_message, to_message
 from .history import History, HistoryError, _shown
+from .recorders import HistoryRecorder, ImmediateRecorder
+from .run_result import RunProgress, RunResult, exit_code_of
 
 __all__ = [
     "default_config",
@@ -58,11 +59,6 @@ _Status = _co.ControllerStatus
 _Phase = _co.ControllerPhase
 _Event = _co.ControllerEvent.Kind
 _BusEvent = _co.BusEvent
-
-_RPDO1 = _co.CobFunction.rpdo1
-_TPDO1 = _co.CobFunction.tpdo1
-_SYNC = _co.CobFunction.sync
-_NEW_SET_POINT = 0x10
 
 
 def default_config(
@@ -110,16 +106,6 @@ def default_config(
     return c
 
 
-def exit_code_of(fault, signal: int = 0) -> int:
-    """serpentine-can's exit code of a fault: 0 for none, 10 + its class (heartbeat missing 10 ...
-    history failure 24), an operator stop 128 + the signal (130 SIGINT, 143 SIGTERM)."""
-    if fault is None or not fault:
-        return 0
-    if fault.kind == _co.FaultClass.operator_stop:
-        return 128 + (signal if signal > 0 else 15)
-    return 9 + int(fault.kind)
-
-
 class MonotonicClock:
     """Real time: ``time.monotonic_ns()``; ``sleep_until`` sleeps to an absolute deadline."""
 
@@ -134,204 +120,6 @@ class MonotonicClock:
             if remaining <= 0:
                 return
             time.sleep(remaining * 1e-9)
-
-
-@dataclass(frozen=True)
-class RunProgress:
-    """What a progress callback is told: after every completed step, phase change and fault."""
-
-    event: str  #: "step" (a step completed), "phase" (the controller's phase changed) or "fault"
-    completed_step: int  #: last step completed (-1: none yet)
-    last_step: int  #: the run ends after this step
-    phase: str  #: the controller's phase in words ("configuring", "moving", "stopping", ...)
-    time_s: float  #: since the run began
-    fault: str  #: the fault in words, "" while there is none
-
-    @property
-    def fraction(self) -> float:
-        """Steps done / steps in the run."""
-        return (self.completed_step + 1) / (self.last_step + 1)
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """How a run ended.
-
-    Attributes
-    ----------
-    completed : bool
-        Every step done and the drives disarmed.
-    reason : str
-        The fault in words ('' when completed), e.g. ``"heartbeat of node 5 (axis 4) missing for
-        more than 2.5 producer periods (263 ms)"``.
-    fault : Fault or None
-        The controller's fault record (kind, axis, node, step, code, reaction, ...).
-    completed_step, last_step : int
-        The last step done (-1: none) and the last step of the run.
-    duration_s, motion_s : float
-        From the start of the run, and from the end of the bring-up (-1 when it never ended), to
-        the end.
-    frames_sent, frames_received : int
-    max_following_error : float
-        counts: the largest |position actual - demand| over the TPDO1s of every move, the demand
-        being the plan's trapezoid from the instant its set-point was sent, sampled when the
-        SYNC was sent (on real drives it includes the bus latency).
-    following_error_axis, following_error_step : int
-        Where it was (-1 when nothing moved).
-    max_following_error_mm : float
-    overruns : int
-        Cycles whose work ended after the next deadline (real time only).
-    cycles : int
-    standstill_confirmed : bool
-        After a fault: every axis reported standstill in time.
-    axes_standing_still : int
-    stats : ControllerStats
-    history : str or None
-        The history database written, if any.
-    notes : tuple of str
-        What the bring-up found that is not a fault, in words: optional objects a drive lacks
-        (skipped), a non-zero error register or error code, a full 0x1016 (the routine notes,
-        PDOs written and read back, where our consumer entry went: ``PlanRunner.bring_up_log``).
-    """
-
-    completed: bool
-    reason: str
-    fault: object
-    completed_step: int
-    last_step: int
-    duration_s: float
-    motion_s: float
-    frames_sent: int
-    frames_received: int
-    max_following_error: float
-    following_error_axis: int
-    following_error_step: int
-    max_following_error_mm: float
-    overruns: int
-    cycles: int
-    standstill_confirmed: bool
-    axes_standing_still: int
-    axes: int
-    stats: object
-    history: str | None = None
-    history_error: str = ""
-    notes: tuple = ()
-
-    @property
-    def steps_completed(self) -> int:
-        return self.completed_step + 1
-
-    signal: int = 0
-
-    @property
-    def exit_code(self) -> int:
-        """serpentine-can's exit code: 0 when completed, else that of the fault (:func:`exit_code_of`)."""
-        return 0 if self.completed else exit_code_of(self.fault, self.signal)
-
-    def summary_lines(self) -> list[str]:
-        """The summary ``serpentine run`` prints."""
-        steps = self.last_step + 1
-        lines = [f"steps              {self.steps_completed} of {steps} completed"]
-        bring_up = self.duration_s - self.motion_s if self.motion_s >= 0 else self.duration_s
-        motion = f", steps {self.motion_s:.3f} s" if self.motion_s >= 0 else ", the drives never got enabled"
-        lines.append(f"duration           {self.duration_s:.3f} s (bring-up {bring_up:.3f} s{motion})")
-        lines.append(f"frames             {self.frames_sent} sent, {self.frames_received} received")
-        if self.following_error_axis >= 0:
-            lines.append(
-                f"max following error {self.max_following_error:.1f} counts "
-                f"({self.max_following_error_mm:.4f} mm), axis {self.following_error_axis} "
-                f"in step {self.following_error_step}"
-            )
-        else:
-            lines.append("max following error -- (no axis moved)")
-        if self.completed:
-            lines.append("faults             none")
-        else:
-            lines.append(f"fault              {self.reason}")
-            if self.fault is not None:
-                reaction = _co.reaction_name(self.fault.reaction)
-                still = "confirmed" if self.standstill_confirmed else "NOT confirmed"
-                lines.append(
-                    f"reaction           {reaction}; standstill {still} "
-                    f"({self.axes_standing_still} of {self.axes} axes)"
-                )
-        for note in self.notes:
-            lines.append(f"bring-up note      {note}")
-        if self.overruns:
-            lines.append(f"cycle overruns     {self.overruns} of {self.cycles} cycles")
-        if self.history:
-            lines.append(
-                f"history            {self.history}"
-                + (f" ({self.history_error})" if self.history_error else "")
-            )
-        return lines
-
-
-# -- the loop ----------------------------------------------------------------------------------------
-
-
-class _ImmediateRecorder:
-    """No history: a step counts as recorded once it completes."""
-
-    def __init__(self):
-        self.recorded = -1
-        self.failed = False
-        self.error = ""
-
-    def submit(self, step: int, now_ns: int) -> None:
-        self.recorded = step
-
-    def wait_for(self, step: int) -> None:
-        pass
-
-    def finish(self) -> None:
-        pass
-
-
-class _HistoryRecorder:
-    """Commits step rows in its own thread, as the executable's HistoryWriter does; the loop
-    learns of durable rows through ``recorded`` and holds the next step until then."""
-
-    def __init__(self, history: History, plan, t0_ns: int):
-        self.history, self.plan, self.t0_ns = history, plan, t0_ns
-        self.recorded = -1
-        self.failed = False
-        self.error = ""
-        self._queue: queue.Queue = queue.Queue()
-        self._done = threading.Condition()
-        self._thread = threading.Thread(target=self._main, name="serpentine-history", daemon=True)
-        self._thread.start()
-
-    def submit(self, step: int, now_ns: int) -> None:
-        self._queue.put((step, now_ns, time.time()))
-
-    def _main(self) -> None:
-        while True:
-            item = self._queue.get()
-            if item is None:
-                return
-            step, now_ns, unix = item
-            if self.failed:
-                continue
-            try:
-                self.history.insert_step(self.plan, step, unix, (now_ns - self.t0_ns) * 1e-9)
-            except HistoryError as exc:
-                with self._done:
-                    self.error = str(exc)
-                    self.failed = True
-                    self._done.notify_all()
-                continue
-            with self._done:
-                self.recorded = step
-                self._done.notify_all()
-
-    def wait_for(self, step: int) -> None:
-        with self._done:
-            self._done.wait_for(lambda: self.recorded >= step or self.failed)
-
-    def finish(self) -> None:
-        self._queue.put(None)
-        self._thread.join()
 
 
 # SocketCAN error frames (linux/can/error.h): class bits in the id, controller details in data[1].
@@ -391,78 +179,6 @@ def _tx_full(exc: Exception) -> bool:
         return True
     text = str(exc).lower()
     return any(w in text for w in _FULL_WORDS)
-
-
-def _trapezoid(distance: float, velocity: float, acceleration: float, t: float) -> float:
-    """How far a rest-to-rest profile (acceleration = deceleration) has gone after t s."""
-    if t <= 0 or distance <= 0:
-        return 0.0
-    v, a = velocity, acceleration
-    if v * v / a > distance:  # triangle: peak below v
-        v = math.sqrt(distance * a)
-    ramp = v / a
-    cruise = max(0.0, (distance - v * ramp) / v)
-    if t < ramp:
-        return 0.5 * a * t * t
-    if t < ramp + cruise:
-        return 0.5 * v * ramp + v * (t - ramp)
-    left = 2 * ramp + cruise - t
-    return distance if left <= 0 else distance - 0.5 * a * left * left
-
-
-class _FollowingErrorMeter:
-    """The demand of every axis from the plan's profile and the instant its set-point left, against
-    the position actual of each TPDO1, sampled at the SYNC it answers."""
-
-    def __init__(self, plan):
-        self.plan = plan
-        self.node_axis = {int(n): a for a, n in enumerate(plan.node_ids)}
-        self.moves: dict[int, tuple] = {}  # axis -> (start_ns, from, to, v, a, step)
-        self.sync_ns: int | None = None
-        self.max = 0.0
-        self.axis = -1
-        self.step = -1
-        self.active = True
-
-    def sent(self, frame: CanFrame, now_ns: int, step: int) -> None:
-        cob = _co.classify(frame.id)
-        if cob.function == _SYNC:
-            self.sync_ns = now_ns
-        elif cob.function == _RPDO1 and frame.data[0] & _NEW_SET_POINT and step >= 1 and self.active:
-            a = self.node_axis.get(cob.node)
-            if a is None:
-                return
-            v, acc = int(self.plan.velocity[step, a]), int(self.plan.acceleration[step, a])
-            if v > 0 and acc > 0:
-                self.moves[a] = (
-                    now_ns,
-                    int(self.plan.target[step - 1, a]),
-                    int(self.plan.target[step, a]),
-                    v,
-                    acc,
-                    step,
-                )
-
-    def received(self, frame: CanFrame) -> None:
-        if not self.active or self.sync_ns is None:
-            return
-        cob = _co.classify(frame.id)
-        if cob.function != _TPDO1:
-            return
-        a = self.node_axis.get(cob.node)
-        move = self.moves.get(a) if a is not None else None
-        if move is None:
-            return
-        feedback = _co.decode_tpdo1(frame)
-        if feedback is None:
-            return
-        start, origin, target, v, acc, step = move
-        span = target - origin
-        done = _trapezoid(abs(span), v, acc, (self.sync_ns - start) * 1e-9)
-        demand = origin + math.copysign(done, span)
-        error = abs(feedback.position_actual - demand)
-        if error > self.max or self.axis < 0:
-            self.max, self.axis, self.step = error, a, step
 
 
 class PlanRunner:
@@ -555,7 +271,7 @@ class PlanRunner:
         self.time_limit_ns = None if time_limit is None else round(time_limit * 1e9)
         self.handle_signals = handle_signals
         self.frames: list = [] if record_frames else None
-        self.meter = _FollowingErrorMeter(self.plan)
+        self.meter = FollowingErrorMeter(self.plan)
         self.cycles = 0
         self.overruns = 0
         self.skipped_messages = 0
@@ -584,12 +300,12 @@ class PlanRunner:
         if c.phase != _Phase.idle:
             raise RuntimeError("PlanRunner.run: this runner has run already; make a new one")
         history = None
-        recorder = _ImmediateRecorder()
+        recorder = ImmediateRecorder()
         now = self.clock.now_ns()
         self._t0 = now
         if self.history_path is not None:
             history = self._open_history()
-            recorder = _HistoryRecorder(history, self.plan, now)
+            recorder = HistoryRecorder(history, self.plan, now)
         deadline = now
         simulated = getattr(self.clock, "simulated", False)
         c.start(now)
