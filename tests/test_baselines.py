@@ -226,13 +226,13 @@ def test_path_objective_gradient(robot, rng):
     path = bl.baseline_path(robot, arc(robot, 30, 10.0, math.radians(40)))
     for _ in range(3):
         x = np.append(rng.uniform(-0.4, 0.4, 2 * n), rng.uniform(0, 100))
-        value, grad = bl._path_objective(x, robot, path)
+        value, grad = bl._slsqp._path_objective(x, robot, path)
         joints = sp.forward_kinematics(robot, x[:-1].reshape(n, 2), x[-1])
         assert value == pytest.approx((bl.distance_to_path(joints, path) ** 2).sum())
         h = 1e-6
 
         def f(y):
-            return bl._path_objective(y, robot, path)[0]
+            return bl._slsqp._path_objective(y, robot, path)[0]
 
         numeric = np.array([(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(2 * n + 1)])
         assert np.allclose(grad, numeric, rtol=1e-5, atol=1e-4 * np.abs(numeric).max())

@@ -36,14 +36,12 @@ def test_serpentine_error_is_exported_and_a_value_error():
 def test_every_exception_of_the_package_derives_from_serpentine_error():
     found = _exceptions()
     # the ones the package is known to define, so that the walk cannot silently find nothing
-    for name in (
-        "serpentine.errors.InputError",
-        "serpentine.planner.PlanningError",
-        "serpentine.plan.PlanFileError",
-        "serpentine.encoders.EncoderFault",
-        "serpentine.can.history.HistoryError",
-    ):
-        assert name in found
+    from serpentine import encoders, plan, planner
+    from serpentine.can import history
+
+    for known in (serpentine.InputError, planner.PlanningError, plan.PlanFileError):
+        assert known in found.values()
+    assert encoders.EncoderFault in found.values() and history.HistoryError in found.values()
     strays = sorted(name for name, cls in found.items() if not issubclass(cls, SerpentineError))
     assert strays == []
 
