@@ -42,3 +42,29 @@ def test_the_demo_ideal_drives_run_the_core_trapezoid():
         p.target[3] - p.target[2], p.velocity[3], p.acceleration[3], t - start[3]
     )
     np.testing.assert_array_equal(demo.trapezoid_positions(p, [t])[0], expected)
+
+
+def test_the_runners_following_error_is_the_same_in_batches_of_any_size(tmp_path, monkeypatch):
+    """The meter measures TPDO1s in batches: the largest error, its axis and step are those of the
+    first largest, whatever the batch size (1: one by one, as the meter used to)."""
+    from serpentine import can as scan
+    from serpentine.can.following import FollowingErrorMeter
+
+    s = scenarios.get("helix")
+    planner, _ = s.run()
+    path = tmp_path / "helix.plan"
+    p = plan.write_plan(path, s.manipulator, planner.history[:6])
+    found = []
+    for batch in (1, 7, 100_000):
+        monkeypatch.setattr(FollowingErrorMeter, "BATCH", batch)
+        net = scan.SimulatedNetwork.for_plan(p)
+        bus = net.host_bus()
+        try:
+            r = scan.PlanRunner(str(path), bus, clock=net.clock(0), simulated=True).run()
+        finally:
+            bus.shutdown()
+            net.close()
+        assert r.completed
+        found.append((r.max_following_error, r.following_error_axis, r.following_error_step))
+    assert found[0] == found[1] == found[2]
+    assert found[0][0] > 0 and found[0][1] >= 0 and found[0][2] >= 1

@@ -4,6 +4,8 @@ actual of each TPDO1, sampled at the SYNC it answers."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from .. import _core
 from .._core import canopen as _co
 from .frames import CanFrame
@@ -18,17 +20,39 @@ _NEW_SET_POINT = 0x10
 
 class FollowingErrorMeter:
     """The demand of every axis from the plan's profile and the instant its set-point left, against
-    the position actual of each TPDO1, sampled at the SYNC it answers."""
+    the position actual of each TPDO1, sampled at the SYNC it answers. The TPDO1s are measured in
+    batches (one call of the core per batch, not one per frame); ``max``, ``axis`` and ``step``
+    are those of the first largest error, as if measured one by one."""
+
+    #: TPDO1s kept before they are measured (a bounded memory on runs of any length).
+    BATCH = 4096
 
     def __init__(self, plan):
         self.plan = plan
         self.node_axis = {int(n): a for a, n in enumerate(plan.node_ids)}
         self.moves: dict[int, tuple] = {}  # axis -> (start_ns, from, to, v, a, step)
         self.sync_ns: int | None = None
-        self.max = 0.0
-        self.axis = -1
-        self.step = -1
         self.active = True
+        self._pending: list[tuple] = []  # (axis, step, t s into the move, from, to, v, a, actual)
+        self._max, self._axis, self._step = 0.0, -1, -1
+
+    @property
+    def max(self) -> float:
+        """The largest |position actual - demand| so far, counts."""
+        self._measure()
+        return self._max
+
+    @property
+    def axis(self) -> int:
+        """Its axis (-1 while nothing moved)."""
+        self._measure()
+        return self._axis
+
+    @property
+    def step(self) -> int:
+        """Its step (-1 while nothing moved)."""
+        self._measure()
+        return self._step
 
     def sent(self, frame: CanFrame, now_ns: int, step: int) -> None:
         cob = _co.classify(frame.id)
@@ -63,7 +87,18 @@ class FollowingErrorMeter:
         if feedback is None:
             return
         start, origin, target, v, acc, step = move
-        demand = origin + _core.trapezoid_position(target - origin, v, acc, (self.sync_ns - start) * 1e-9)
-        error = abs(feedback.position_actual - demand)
-        if error > self.max or self.axis < 0:
-            self.max, self.axis, self.step = error, a, step
+        t = (self.sync_ns - start) * 1e-9
+        self._pending.append((a, step, t, origin, target, v, acc, feedback.position_actual))
+        if len(self._pending) >= self.BATCH:
+            self._measure()
+
+    def _measure(self) -> None:
+        if not self._pending:
+            return
+        axis, step, t, origin, target, v, acc, actual = map(np.array, zip(*self._pending, strict=True))
+        self._pending.clear()
+        demand = origin + _core.trapezoid_position(target - origin, v, acc, t)
+        error = np.abs(actual - demand)
+        k = int(np.argmax(error))  # the first of the largest, as one by one with ">"
+        if error[k] > self._max or self._axis < 0:
+            self._max, self._axis, self._step = float(error[k]), int(axis[k]), int(step[k])

@@ -103,7 +103,14 @@ class Progress:
         if self.enabled:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=max(int(total), 1), desc=name, file=self.stream, dynamic_ncols=True)
+            tty = bool(getattr(self.stream, "isatty", lambda: False)())
+            self._bar = tqdm(
+                total=max(int(total), 1),
+                desc=name,
+                file=self.stream,
+                dynamic_ncols=True,
+                mininterval=0.1 if tty else 10.0,  # into a log file: every 10 s, not ten times a second
+            )
 
     def update(self, done: int) -> None:
         """``done`` of the stage's total are done (a count, not an increment)."""
