@@ -1,23 +1,19 @@
 # serpentine-can (the plan executor on SocketCAN / an fd / in-process drives) and
-# serpentine-can-sim (simulated drives on the far end of an fd). Both need SQLite for the
-# history; without it they are skipped, the rest of the project builds as before.
-find_package(SQLite3 QUIET)
-if(NOT SQLite3_FOUND)
-  message(WARNING "SQLite3 not found (Debian: apt-get install libsqlite3-dev): "
-                  "serpentine-can and serpentine-can-sim are not built")
+# serpentine-can-sim (simulated drives on the far end of an fd). Both need the history library
+# (SQLite, OpenSSL's libcrypto) and CLI11 for their argv; without them they are skipped, the rest
+# of the project builds as before.
+include(${CMAKE_CURRENT_SOURCE_DIR}/history.cmake)
+find_package(CLI11 CONFIG QUIET)
+if(NOT serpentine_history_FOUND OR NOT CLI11_FOUND)
+  message(WARNING "serpentine-can and serpentine-can-sim are not built: they need SQLite3, OpenSSL and "
+                  "CLI11 (Debian: apt-get install libsqlite3-dev libssl-dev libcli11-dev)")
   return()
 endif()
 find_package(Threads REQUIRED)
-# CMake 4 names the target SQLite3::SQLite3; older versions only SQLite::SQLite3.
-if(TARGET SQLite3::SQLite3)
-  set(sqlite_target SQLite3::SQLite3)
-else()
-  set(sqlite_target SQLite::SQLite3)
-endif()
 
-add_library(serpentine_can_core STATIC bus.cpp history.cpp runner.cpp cli.cpp)
+add_library(serpentine_can_core STATIC bus.cpp runner.cpp cli.cpp cli_run.cpp cli_check.cpp)
 target_include_directories(serpentine_can_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(serpentine_can_core PUBLIC serpentine::serpentine ${sqlite_target} Threads::Threads)
+target_link_libraries(serpentine_can_core PUBLIC serpentine_history CLI11::CLI11 Threads::Threads)
 target_compile_options(serpentine_can_core PRIVATE -Wall -Wextra -Werror=return-type)
 
 add_executable(serpentine-can main.cpp)

@@ -2,6 +2,8 @@
 // The commands of serpentine-can (run, retract, check), their options and exit codes.
 
 #include <cstdint>
+#include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -10,6 +12,10 @@
 #include "serpentine/canopen/controller.hpp"
 #include "serpentine/canopen/drive_simulator.hpp"
 #include "serpentine/plan_file.hpp"
+
+namespace CLI {
+class App;
+}
 
 namespace serpentine::can {
 
@@ -55,6 +61,25 @@ class RetractEnvelope final : public StartCheck {
   std::int64_t window_;
   char refusal_[512] = "";
 };
+
+/// The work a subcommand chose; serpentine_can_main runs it after parsing and exits with it.
+using Command = std::function<int()>;
+/// Adds subcommands to serpentine-can's CLI11 app: their options, and a callback that checks
+/// what must fit together (throwing UsageError) and sets `chosen`. One per file of commands,
+/// listed once in cli.cpp.
+using AddCommands = void (*)(CLI::App& app, Command& chosen);
+void add_run_commands(CLI::App& app, Command& chosen);   ///< run, retract (cli_run.cpp)
+void add_check_command(CLI::App& app, Command& chosen);  ///< check (cli_check.cpp)
+
+/// Options that do not fit together, found after parsing: exit 2 like CLI11's own errors.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// The bytes of a file; false with `error` when it cannot be read.
+bool read_file(const std::string& path, std::string& text, std::string& error);
+/// The plan's text and its validated contents; false (said why on stderr) when not.
+bool load_plan(const std::string& path, std::string& text, Plan& plan);
 
 int serpentine_can_main(int argc, char** argv);
 

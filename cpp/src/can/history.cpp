@@ -10,6 +10,8 @@
 #include <cstring>
 #include <sstream>
 
+#include "sha256.hpp"
+
 namespace serpentine::can {
 
 namespace {
@@ -190,9 +192,9 @@ std::string History::meta(const std::string& key) {
   std::string value;
   if (sqlite3_prepare_v2(db_, "SELECT value FROM meta WHERE key = ?", -1, &s, nullptr) == SQLITE_OK) {
     sqlite3_bind_text(s, 1, key.c_str(), -1, SQLITE_TRANSIENT);
-    if (sqlite3_step(s) == SQLITE_ROW) {
+    if (sqlite3_step(s) == SQLITE_ROW) {  // the whole value, NUL bytes and all (shown escaped)
       const unsigned char* text = sqlite3_column_text(s, 0);
-      value = text ? reinterpret_cast<const char*>(text) : "";
+      if (text) value.assign(reinterpret_cast<const char*>(text), sqlite3_column_bytes(s, 0));
     }
   }
   sqlite3_finalize(s);
@@ -265,20 +267,64 @@ bool History::rows(std::vector<HistoryRow>& out, std::string& error) {
   return true;
 }
 
-bool History::begin_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text,
-                        const std::string& sha256, bool keep_start, bool dry_run, std::string& error) {
+HistoryRun history_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text) {
+  HistoryRun run{plan_path, plan_text, plan.steps(), plan.manipulator.sections(), {}};
+  for (int a = 0; a < plan.manipulator.axes(); ++a) run.node_ids.push_back(plan.manipulator.node_id[a]);
+  return run;
+}
+
+HistoryStep history_step(const Plan& plan, int step) noexcept {
+  HistoryStep row;
+  row.step = step;
+  row.duration_s = plan.duration[step];
+  row.base_mm = plan.base[step];
+  row.axes = plan.manipulator.axes();
+  row.joints = plan.manipulator.sections();
+  row.node_ids = plan.manipulator.node_id.data();
+  row.target = plan.target.row(step).data();  // row-major: a step's row is contiguous
+  row.velocity = plan.velocity.row(step).data();
+  row.acceleration = plan.acceleration.row(step).data();
+  row.angles = plan.angles.row(step).data();
+  return row;
+}
+
+bool History::events(std::vector<HistoryEvent>& out, std::string& error) {
+  out.clear();
+  sqlite3_stmt* s = nullptr;
+  if (sqlite3_prepare_v2(db_, "SELECT time_unix_s, kind, step, detail FROM events ORDER BY id", -1, &s,
+                         nullptr) != SQLITE_OK) {
+    error = sqlite3_errmsg(db_);
+    return false;
+  }
+  const auto text = [&](int column) {
+    const unsigned char* t = sqlite3_column_text(s, column);
+    return t ? std::string(reinterpret_cast<const char*>(t), sqlite3_column_bytes(s, column)) : std::string();
+  };
+  int rc;
+  while ((rc = sqlite3_step(s)) == SQLITE_ROW)
+    out.push_back({sqlite3_column_double(s, 0), text(1),
+                   sqlite3_column_type(s, 2) == SQLITE_NULL ? -1 : sqlite3_column_int(s, 2), text(3)});
+  sqlite3_finalize(s);
+  if (rc != SQLITE_DONE) {
+    error = std::string("reading the events: ") + sqlite3_errmsg(db_);
+    return false;
+  }
+  return true;
+}
+
+bool History::begin_run(const HistoryRun& run, bool keep_start, bool dry_run, std::string& error) {
   if (!exec("BEGIN IMMEDIATE", error)) return false;
   std::ostringstream ids;
-  for (int a = 0; a < plan.manipulator.axes(); ++a) ids << (a ? " " : "") << plan.manipulator.node_id[a];
+  for (std::size_t a = 0; a < run.node_ids.size(); ++a) ids << (a ? " " : "") << run.node_ids[a];
   const std::pair<const char*, std::string> entries[] = {
       {"schema", history_schema_name},
       {"schema_version", std::to_string(history_schema_version)},
-      {"plan_path", plan_path},
-      {"plan_sha256", sha256},
-      {"plan_text", plan_text},
-      {"plan_steps", std::to_string(plan.steps())},
-      {"axes", std::to_string(plan.manipulator.axes())},
-      {"sections", std::to_string(plan.manipulator.sections())},
+      {"plan_path", run.plan_path},
+      {"plan_sha256", sha256_hex(run.plan_text)},
+      {"plan_text", run.plan_text},
+      {"plan_steps", std::to_string(run.plan_steps)},
+      {"axes", std::to_string(run.node_ids.size())},
+      {"sections", std::to_string(run.sections)},
       {"node_ids", ids.str()},
       {"created_unix_s", std::to_string(unix_now())},
       {"dry_run", dry_run ? "1" : "0"},
@@ -339,30 +385,30 @@ bool History::run(sqlite3_stmt* statement) noexcept {
   return rc == SQLITE_DONE || rc == SQLITE_ROW;
 }
 
-bool History::insert_step(const Plan& plan, int step, double time_unix_s, double elapsed_s) noexcept {
+bool History::insert_step(const HistoryStep& row, double time_unix_s, double elapsed_s) noexcept {
   if (!run(begin_)) return false;
   bool ok = true;
+  const int step = row.step;
   for (sqlite3_stmt* s : {delete_joints_, delete_axes_, delete_step_})  // a row of this step is replaced
     ok = ok && sqlite3_bind_int(s, 1, step) == SQLITE_OK && run(s);
   ok = ok && sqlite3_bind_int(insert_step_, 1, step) == SQLITE_OK &&
        sqlite3_bind_double(insert_step_, 2, time_unix_s) == SQLITE_OK &&
        sqlite3_bind_double(insert_step_, 3, elapsed_s) == SQLITE_OK &&
-       sqlite3_bind_double(insert_step_, 4, plan.duration[step]) == SQLITE_OK &&
-       sqlite3_bind_double(insert_step_, 5, plan.base[step]) == SQLITE_OK && run(insert_step_);
-  for (int a = 0; ok && a < plan.manipulator.axes(); ++a) {
+       sqlite3_bind_double(insert_step_, 4, row.duration_s) == SQLITE_OK &&
+       sqlite3_bind_double(insert_step_, 5, row.base_mm) == SQLITE_OK && run(insert_step_);
+  for (int a = 0; ok && a < row.axes; ++a) {
     ok = sqlite3_bind_int(insert_axis_, 1, step) == SQLITE_OK &&
          sqlite3_bind_int(insert_axis_, 2, a) == SQLITE_OK &&
-         sqlite3_bind_int(insert_axis_, 3, plan.manipulator.node_id[a]) == SQLITE_OK &&
-         sqlite3_bind_int64(insert_axis_, 4, plan.target(step, a)) == SQLITE_OK &&
-         sqlite3_bind_int64(insert_axis_, 5, plan.velocity(step, a)) == SQLITE_OK &&
-         sqlite3_bind_int64(insert_axis_, 6, plan.acceleration(step, a)) == SQLITE_OK && run(insert_axis_);
+         sqlite3_bind_int(insert_axis_, 3, row.node_ids[a]) == SQLITE_OK &&
+         sqlite3_bind_int64(insert_axis_, 4, row.target[a]) == SQLITE_OK &&
+         sqlite3_bind_int64(insert_axis_, 5, row.velocity[a]) == SQLITE_OK &&
+         sqlite3_bind_int64(insert_axis_, 6, row.acceleration[a]) == SQLITE_OK && run(insert_axis_);
   }
-  for (int j = 0; ok && j < plan.manipulator.sections(); ++j) {
+  for (int j = 0; ok && j < row.joints; ++j) {
     ok = sqlite3_bind_int(insert_joint_, 1, step) == SQLITE_OK &&
          sqlite3_bind_int(insert_joint_, 2, j + 1) == SQLITE_OK &&
-         sqlite3_bind_double(insert_joint_, 3, plan.angles(step, 2 * j)) == SQLITE_OK &&
-         sqlite3_bind_double(insert_joint_, 4, plan.angles(step, 2 * j + 1)) == SQLITE_OK &&
-         run(insert_joint_);
+         sqlite3_bind_double(insert_joint_, 3, row.angles[2 * j]) == SQLITE_OK &&
+         sqlite3_bind_double(insert_joint_, 4, row.angles[2 * j + 1]) == SQLITE_OK && run(insert_joint_);
   }
   if (!ok) {
     run(rollback_);

@@ -10,8 +10,8 @@
 //
 //   meta(key TEXT PRIMARY KEY, value TEXT)      -- one row per key:
 //       schema = 'serpentine-history', schema_version = '1', plan_path, plan_sha256 (hex of
-//       the plan file's bytes), plan_text (the whole plan file), plan_steps, axes, sections,
-//       node_ids (space-separated, axis order), created_unix_s, dry_run ('1' when written by
+//       the plan file's bytes, computed here: sha256.hpp), plan_text (the whole plan file), plan_steps, axes,
+//       sections, node_ids (space-separated, axis order), created_unix_s, dry_run ('1' when written by
 //       --dry-run: simulated steps, which a run or retract on a real bus refuses; '0' or
 //       absent: the arm's own)
 //   steps(step INTEGER PRIMARY KEY,             -- plan step index; 0 = the start
@@ -38,6 +38,11 @@
 // One process at a time: `open` takes an exclusive flock(2) on the database file for as long as
 // the History lives (flock and SQLite's own fcntl locks do not interact), so a second run or
 // retract on the same file is refused at once.
+//
+// This class is the only writer of the schema: the executable uses it directly and Python binds
+// it (serpentine._core.history, cpp/src/python/bind_history.cpp; serpentine.can.history wraps
+// it), so both faces take the same lock, the same durability settings, the same quick_check and
+// the same dry-run marking, and write the same rows.
 
 #include <cstdint>
 #include <memory>
@@ -61,6 +66,39 @@ struct HistoryRow {
   std::vector<std::int64_t> targets;  ///< per axis
 };
 
+/// An informational event row.
+struct HistoryEvent {
+  double time_unix_s = 0;
+  std::string kind;
+  int step = -1;  ///< -1: none (NULL)
+  std::string detail;
+};
+
+/// What the meta rows of a run say about its plan (sha256 is computed from `plan_text`).
+struct HistoryRun {
+  std::string plan_path, plan_text;
+  int plan_steps = 0, sections = 0;
+  std::vector<int> node_ids;  ///< per axis
+};
+
+/// The rows of one step as plain arrays (a Plan's rows, or numpy rows from Python): the axes'
+/// node ids, targets, velocities and accelerations, and alpha_1, theta_1, ... of every joint.
+struct HistoryStep {
+  int step = 0;
+  double duration_s = 0, base_mm = 0;
+  int axes = 0, joints = 0;
+  const int* node_ids = nullptr;
+  const std::int64_t* target = nullptr;
+  const std::int64_t* velocity = nullptr;
+  const std::int64_t* acceleration = nullptr;
+  const double* angles = nullptr;  ///< 2 x joints
+};
+
+/// The meta of a run of `plan`, read from `plan_path` as `plan_text`.
+HistoryRun history_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text);
+/// Step `step` of `plan`, pointing into its rows (valid while `plan` is).
+HistoryStep history_step(const Plan& plan, int step) noexcept;
+
 class History {
  public:
   /// Opens the database (creating it if needed when `create`; `retract` does not), takes the
@@ -80,17 +118,17 @@ class History {
   /// Step indices recorded, ascending.
   bool steps(std::vector<int>& out, std::string& error);
   bool rows(std::vector<HistoryRow>& out, std::string& error);
+  bool events(std::vector<HistoryEvent>& out, std::string& error);
   /// Empty when the key is absent.
   std::string meta(const std::string& key);
-  /// Starts a run: writes the meta rows of this plan and deletes every step row, except with
-  /// `keep_start` the row of step 0 (the same plan's start, replaced when this run reaches it).
+  /// Starts a run: writes the meta rows of this plan (meta dry_run = '1' when `dry_run`: the
+  /// steps will be simulated ones) and deletes every step row, except with `keep_start` the row
+  /// of step 0 (the same plan's start, replaced when this run reaches it).
+  bool begin_run(const HistoryRun& run, bool keep_start, bool dry_run, std::string& error);
   bool begin_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text,
-                 const std::string& sha256, bool keep_start, std::string& error) {
-    return begin_run(plan, plan_path, plan_text, sha256, keep_start, false, error);
+                 bool keep_start, bool dry_run, std::string& error) {
+    return begin_run(history_run(plan, plan_path, plan_text), keep_start, dry_run, error);
   }
-  /// The same, with meta dry_run = '1' when `dry_run` (the steps will be simulated ones).
-  bool begin_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text,
-                 const std::string& sha256, bool keep_start, bool dry_run, std::string& error);
   /// Meta dry_run = '1': the rows are a --dry-run's, not the arm's.
   bool dry_run() { return meta("dry_run") == "1"; }
   bool log_event(const char* kind, int step, const std::string& detail);
@@ -99,9 +137,12 @@ class History {
 
   // --- the writer thread: prepared statements, no allocation by this code --------------------
 
-  /// Writes step `step` of `plan` in one transaction, replacing a row of that step (durable
-  /// when true is returned).
-  bool insert_step(const Plan& plan, int step, double time_unix_s, double elapsed_s) noexcept;
+  /// Writes the rows of a step in one transaction, replacing a row of that step (durable when
+  /// true is returned).
+  bool insert_step(const HistoryStep& row, double time_unix_s, double elapsed_s) noexcept;
+  bool insert_step(const Plan& plan, int step, double time_unix_s, double elapsed_s) noexcept {
+    return insert_step(history_step(plan, step), time_unix_s, elapsed_s);
+  }
   /// Deletes step `step` in one transaction.
   bool delete_step(int step) noexcept;
   /// The SQLite message of the last failure.

@@ -13,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
@@ -35,18 +36,15 @@ using serpentine::can::say;
 
 namespace {
 
-constexpr const char* usage_text = R"(usage:
-  serpentine-can-sim --plan PLAN (--fd N | --listen PATH) [--start-step S] [--report FILE.json]
-                     [--fault KIND --at-step K [--delay-ms D] [--node ID] [--stall-ms MS]]
-                     [--sessions N] [--linger-ms MS]
-
-Simulated CiA 402 drives for the nodes of PLAN, at the targets of step S (default 0), answering
+constexpr const char* description =
+    R"(Simulated CiA 402 drives for the nodes of PLAN, at the targets of step S (default 0), answering
 a serpentine-can host on fd N (one session) or on a SOCK_SEQPACKET unix socket at PATH (sessions
 one after another; the drives keep their state). After the last session the drives run on for
 --linger-ms (default 500), then the JSON report is written and the program exits; SIGTERM does
-the same at once.
+the same at once.)";
 
-Fault KIND, injected when step K's first set-point arrives plus D ms (default 100), on node ID
+constexpr const char* fault_kinds =
+    R"(Fault KIND, injected when step K's first set-point arrives plus D ms (default 100), on node ID
 (default: the axis that moves most in step K):
   heartbeat        the drive's heartbeat stops
   emcy             the drive sends EMCY 0x4210 (device temperature) and keeps going
@@ -57,8 +55,7 @@ Fault KIND, injected when step K's first set-point arrives plus D ms (default 10
   tx-full          the host's frames are not read for --stall-ms (default 400): its TX queue fills
   overrun          the drive runs step K at a quarter of its profile velocity
   sdo-abort        the first SDO request of step K is answered with abort 0x06090031
-  sdo-timeout      the first SDO request of step K is lost
-)";
+  sdo-timeout      the first SDO request of step K is lost)";
 
 volatile std::sig_atomic_t stopping = 0;
 extern "C" void on_signal(int) { stopping = 1; }
@@ -103,15 +100,6 @@ struct Options {
   long delay_ms = 100, stall_ms = 400, linger_ms = 500;
   Kind kind = Kind::none;
 };
-
-bool parse_long(const char* text, long lo, long hi, long& out) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(text, &end, 10);
-  if (errno || end == text || *end || v < lo || v > hi) return false;
-  out = v;
-  return true;
-}
 
 class Simulator {
  public:
@@ -414,53 +402,65 @@ int usage(const std::string& message) {
   return 2;
 }
 
+// The options into `o`: -1 to go on, else the exit code (0 for --help, 2 for a usage error).
+int parse(int argc, char** argv, Options& o) {
+  CLI::App app(description, "serpentine-can-sim");
+  app.footer(fault_kinds);
+  app.add_option("--plan", o.plan, "the plan whose drives are simulated")->type_name("PLAN")->required();
+  app.add_option("--fd", o.fd, "an open SOCK_SEQPACKET end to serve (one session)")
+      ->type_name("N")
+      ->check(CLI::Range(0, 1'000'000));
+  app.add_option("--listen", o.listen, "a unix socket to serve sessions on, one after another")
+      ->type_name("PATH")
+      ->excludes("--fd");
+  app.add_option("--start-step", o.start_step, "the drives start at step S's targets (default 0)")
+      ->type_name("S")
+      ->check(CLI::Range(0, 100'000'000));
+  app.add_option("--report", o.report, "what the drives ended up doing")->type_name("FILE.json");
+  const CLI::Validator fault_kind(
+      [&o](std::string& name) {
+        std::string known;
+        for (const KindName& k : kind_names) {
+          if (name == k.name) o.kind = k.kind;
+          known += (known.empty() ? "" : ", ") + std::string(k.name);
+        }
+        return o.kind == Kind::none ? "unknown fault kind '" + name + "' (expected " + known + ")" : "";
+      },
+      "");
+  app.add_option("--fault", "the fault to inject (below)")->type_name("KIND")->check(fault_kind);
+  app.add_option("--at-step", o.at_step, "the step of the fault (default 1)")
+      ->type_name("K")
+      ->check(CLI::Range(0, 100'000'000));
+  app.add_option("--delay-ms", o.delay_ms, "after the step's first set-point (default 100)")
+      ->type_name("D")
+      ->check(CLI::Range(0L, 100'000L));
+  app.add_option("--node", o.node, "the faulty node")->type_name("ID")->check(CLI::Range(1, 127));
+  app.add_option("--stall-ms", o.stall_ms, "tx-full: how long the host's frames go unread (default 400)")
+      ->type_name("MS")
+      ->check(CLI::Range(1L, 100'000L));
+  app.add_option("--sessions", o.sessions, "host sessions to serve with --listen (default 1)")
+      ->type_name("N")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--linger-ms", o.linger_ms,
+                 "how long the drives run on after the last session (default 500)")
+      ->type_name("MS")
+      ->check(CLI::Range(0L, 100'000L));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    return usage(e.what());
+  }
+  if ((o.fd >= 0) == !o.listen.empty()) return usage("expected exactly one of --fd N and --listen PATH");
+  return -1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   serpentine::can::set_program_name("serpentine-can-sim");
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(usage_text, stdout);
-      return 0;
-    }
-    if (i + 1 >= argc) return usage(arg + ": expected a value (or unknown option)");
-    const char* v = argv[++i];
-    long n = 0;
-    if (arg == "--plan") {
-      o.plan = v;
-    } else if (arg == "--listen") {
-      o.listen = v;
-    } else if (arg == "--report") {
-      o.report = v;
-    } else if (arg == "--fd" && parse_long(v, 0, 1'000'000, n)) {
-      o.fd = static_cast<int>(n);
-    } else if (arg == "--start-step" && parse_long(v, 0, 100'000'000, n)) {
-      o.start_step = static_cast<int>(n);
-    } else if (arg == "--at-step" && parse_long(v, 0, 100'000'000, n)) {
-      o.at_step = static_cast<int>(n);
-    } else if (arg == "--node" && parse_long(v, 1, 127, n)) {
-      o.node = static_cast<int>(n);
-    } else if (arg == "--sessions" && parse_long(v, 1, 1000, n)) {
-      o.sessions = static_cast<int>(n);
-    } else if (arg == "--delay-ms" && parse_long(v, 0, 100'000, n)) {
-      o.delay_ms = n;
-    } else if (arg == "--stall-ms" && parse_long(v, 1, 100'000, n)) {
-      o.stall_ms = n;
-    } else if (arg == "--linger-ms" && parse_long(v, 0, 100'000, n)) {
-      o.linger_ms = n;
-    } else if (arg == "--fault") {
-      o.kind = Kind::none;
-      for (const KindName& k : kind_names)
-        if (k.name == std::string(v)) o.kind = k.kind;
-      if (o.kind == Kind::none) return usage("--fault " + std::string(v) + ": unknown fault kind");
-    } else {
-      return usage(arg + " " + v + ": unknown option or bad value");
-    }
-  }
-  if (o.plan.empty()) return usage("expected --plan PLAN");
-  if ((o.fd >= 0) == !o.listen.empty()) return usage("expected exactly one of --fd N and --listen PATH");
+  if (const int code = parse(argc, argv, o); code >= 0) return code;
   std::ifstream in(o.plan, std::ios::binary);
   Plan plan;
   const PlanError e = in ? read_plan(in, plan) : PlanError{0, "file", "cannot open '" + o.plan + "'"};

@@ -174,9 +174,7 @@ TEST(History, WalFullRowsInAndOutAndAForeignFileRefused) {
     ASSERT_TRUE(h) << error;
     EXPECT_EQ(h->pragma("journal_mode"), "wal");
     EXPECT_EQ(h->pragma("synchronous"), "2");  // FULL
-    ASSERT_TRUE(
-        h->begin_run(plan, "plan.txt", "text of the plan", sha256_hex("text of the plan"), false, error))
-        << error;
+    ASSERT_TRUE(h->begin_run(plan, "plan.txt", "text of the plan", false, false, error)) << error;
     for (int s = 0; s < 3; ++s) ASSERT_TRUE(h->insert_step(plan, s, 1.7e9 + s, 0.1 * s)) << h->last_error();
     EXPECT_TRUE(h->insert_step(plan, 2, 1.7e9 + 2, 0.2));  // again: replaced, not doubled
     EXPECT_TRUE(h->log_event("fault", 2, "EMCY: words"));
@@ -186,6 +184,14 @@ TEST(History, WalFullRowsInAndOutAndAForeignFileRefused) {
     ASSERT_TRUE(h) << error;
     EXPECT_EQ(h->meta("schema"), "serpentine-history");
     EXPECT_EQ(h->meta("plan_text"), "text of the plan");
+    EXPECT_EQ(h->meta("plan_sha256"),
+              "7f106c3773306d4659870778b24c5eae6def91ebdc4dde4e502a92fafa0cc0bb");  // hashlib's
+    std::vector<HistoryEvent> events;
+    ASSERT_TRUE(h->events(events, error)) << error;
+    ASSERT_EQ(events.size(), 1u);
+    EXPECT_EQ(events[0].kind, "fault");
+    EXPECT_EQ(events[0].step, 2);
+    EXPECT_EQ(events[0].detail, "EMCY: words");
     EXPECT_EQ(h->meta("axes"), "19");
     std::vector<HistoryRow> rows;
     ASSERT_TRUE(h->rows(rows, error)) << error;
@@ -203,8 +209,7 @@ TEST(History, WalFullRowsInAndOutAndAForeignFileRefused) {
   {  // A new run of the same plan keeps the start until it reaches it again.
     std::unique_ptr<History> h = History::open(path, error);
     ASSERT_TRUE(h);
-    ASSERT_TRUE(
-        h->begin_run(plan, "plan.txt", "text of the plan", sha256_hex("text of the plan"), true, error));
+    ASSERT_TRUE(h->begin_run(plan, "plan.txt", "text of the plan", true, false, error));
     std::vector<int> steps;
     ASSERT_TRUE(h->steps(steps, error));
     EXPECT_EQ(steps, (std::vector<int>{0}));
@@ -238,14 +243,14 @@ TEST(History, OneProcessAtATimeAndDryRunsMarked) {
     ASSERT_TRUE(first) << error;
     EXPECT_FALSE(History::open(path, error));  // another open file description: refused at once
     EXPECT_NE(error.find("is in use by another process"), std::string::npos) << error;
-    ASSERT_TRUE(first->begin_run(plan, "p", "t", sha256_hex("t"), false, true, error)) << error;
+    ASSERT_TRUE(first->begin_run(plan, "p", "t", false, true, error)) << error;
     EXPECT_TRUE(first->dry_run());
     EXPECT_EQ(first->meta("dry_run"), "1");
     ASSERT_TRUE(first->insert_step(plan, 0, 0, 0)) << first->last_error();  // SQLite's locks still hold
   }
   std::unique_ptr<History> again = History::open(path, error);  // released with the first
   ASSERT_TRUE(again) << error;
-  ASSERT_TRUE(again->begin_run(plan, "p", "t", sha256_hex("t"), false, error)) << error;
+  ASSERT_TRUE(again->begin_run(plan, "p", "t", false, false, error)) << error;
   EXPECT_FALSE(again->dry_run());
   EXPECT_EQ(again->meta("dry_run"), "0");
 }
@@ -265,7 +270,7 @@ TEST(History, ADamagedFileIsRefusedWhenOpenedBeforeAnythingMoves) {
   {
     std::unique_ptr<History> h = History::open(path, error);
     ASSERT_TRUE(h) << error;
-    ASSERT_TRUE(h->begin_run(plan, "p", "t", sha256_hex("t"), false, error)) << error;
+    ASSERT_TRUE(h->begin_run(plan, "p", "t", false, false, error)) << error;
     for (int s = 0; s < plan.steps(); ++s) ASSERT_TRUE(h->insert_step(plan, s, 0, 0)) << h->last_error();
   }  // closed: the WAL is checkpointed into the file
   std::FILE* f = std::fopen(path.c_str(), "r+b");
@@ -416,7 +421,7 @@ TEST(Loop, ADryRunCompletesLogsCandumpAndAllocatesNothing) {
   ASSERT_TRUE(log.open(log_path, error)) << error;
   std::unique_ptr<History> history = History::open(history_path, error);
   ASSERT_TRUE(history) << error;
-  ASSERT_TRUE(history->begin_run(plan, "p", "t", sha256_hex("t"), false, error));
+  ASSERT_TRUE(history->begin_run(plan, "p", "t", false, false, error));
   std::vector<HistoryWriter::Action> actions;
   for (int s = 0; s < plan.steps(); ++s) actions.push_back({s, -1, s});
   HistoryWriter writer(*history, plan, actions, 0);
