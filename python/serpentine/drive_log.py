@@ -16,6 +16,7 @@ Lines starting with ``#`` are comments; the header row names the CANopen node of
 
 from __future__ import annotations
 
+import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,16 +62,16 @@ def write_drive_log(path, m: Manipulator, t, step, positions) -> Path:
             f"got {t.shape}, {step.shape}, {positions.shape}"
         )
     path = Path(path)
-    head = [
-        f"{_DRIVE_LOG_MAGIC}: actual position of every axis (counts), 3N cables section-major then the feed",
-        "# t_s on the clock of the encoder log (t_ns / 1e9); step = the step in progress",
-        ",".join(["t_s", "step"] + [f"node_{int(i)}" for i in m.node_ids]),
-    ]
-    body = [
-        f"{tt:.9f},{s}," + ",".join(str(int(c)) for c in row)
-        for tt, s, row in zip(t, step, positions, strict=True)
-    ]
-    path.write_text("\n".join(head + body) + "\n", encoding="utf-8")
+    with path.open("w", encoding="utf-8", newline="") as f:
+        f.write(
+            f"{_DRIVE_LOG_MAGIC}: actual position of every axis (counts), 3N cables section-major then "
+            "the feed\n# t_s on the clock of the encoder log (t_ns / 1e9); step = the step in progress\n"
+        )
+        out = csv.writer(f, lineterminator="\n")
+        out.writerow(["t_s", "step"] + [f"node_{int(i)}" for i in m.node_ids])
+        out.writerows(
+            [f"{tt:.9f}", s, *(int(c) for c in row)] for tt, s, row in zip(t, step, positions, strict=True)
+        )
     return path
 
 
@@ -85,10 +86,12 @@ def read_drive_log(path) -> DriveLog:
         raise InputError(f"{path}:1: expected {_DRIVE_LOG_MAGIC!r}, got {lines[:1]}")
     header = None
     rows = []
-    for number, line in enumerate(lines, start=1):
+    reader = csv.reader(lines)
+    for fields in reader:
+        number = reader.line_num
+        line = lines[number - 1]
         if not line.strip() or line.lstrip().startswith("#"):
             continue
-        fields = line.split(",")
         if header is None:
             if fields[:2] != ["t_s", "step"] or not all(f.startswith("node_") for f in fields[2:]):
                 raise InputError(f"{path}:{number}: expected the header t_s,step,node_<id>..., got {line!r}")

@@ -26,6 +26,7 @@ The corner profiles turn by exactly the joint limit, so the closed forms of
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -276,12 +277,16 @@ def load_points(path) -> np.ndarray:
         text = Path(path).read_text()
     except OSError as exc:
         raise InputError(f"{path}: cannot read the file ({exc.strerror})") from None
+    lines = text.splitlines()
+    delimiter = ";" if ";" in text and "," not in text else ","  # a spreadsheet's other CSV
     rows, header_seen = [], False
-    for number, line in enumerate(text.splitlines(), start=1):
-        line = line.strip()
+    reader = csv.reader(lines, delimiter=delimiter)
+    for fields in reader:
+        number = reader.line_num
+        line = lines[number - 1].strip()
         if not line or line.startswith("#"):
             continue
-        fields = [f.strip() for f in line.replace(";", ",").split(",")]
+        fields = [f.strip() for f in fields]
         try:
             values = [float(f) for f in fields]
         except ValueError:

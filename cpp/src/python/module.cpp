@@ -13,6 +13,7 @@ void bind_planner(py::module_& m);
 void bind_encoders(py::module_& m);
 void bind_canopen(py::module_& m);
 void bind_trajectory(py::module_& m);
+void bind_history(py::module_& m);
 }  // namespace serpentine::python
 
 PYBIND11_MODULE(_core, m) {
@@ -25,4 +26,5 @@ PYBIND11_MODULE(_core, m) {
   serpentine::python::bind_encoders(m);
   serpentine::python::bind_canopen(m);
   serpentine::python::bind_trajectory(m);
+  serpentine::python::bind_history(m);
 }
