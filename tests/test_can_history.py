@@ -8,10 +8,9 @@ import sqlite3
 import numpy as np
 import pytest
 
-from serpentine import _core
+from serpentine import _core, scenarios
 from serpentine import can as scan
 from serpentine import plan as splan
-from serpentine import scenarios
 
 
 @pytest.fixture(scope="module")

@@ -137,8 +137,7 @@ def test_history_reader_is_read_only_and_holds_nothing_open(tmp_path, helix_plan
     with pytest.raises(sqlite3.OperationalError, match="readonly"):
         follower._connect().execute("INSERT INTO meta(key, value) VALUES ('x', 'y')")
     # After a poll no read snapshot is held: the writer's log checkpoints completely.
-    busy, _, _ = h._db.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
-    assert busy == 0
+    assert h.pragma("wal_checkpoint(TRUNCATE)") == "0"  # its first column: busy
     h.close()
 
 

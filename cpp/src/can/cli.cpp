@@ -119,6 +119,7 @@ int serpentine_can_main(int argc, char** argv) {
   Command chosen;
   for (const AddCommands add : commands) add(app, chosen);
   try {
+    if (argc == 2 && std::strcmp(argv[1], "help") == 0) throw CLI::CallForHelp();  // as before CLI11
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     if (!app.get_subcommands().empty()) return app.exit(e);

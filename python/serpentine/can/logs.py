@@ -13,6 +13,12 @@ Formats read (``format="auto"`` tells them apart by the file name and the first 
     ``//`` comments, classical data frames ``0.012000 1  605  Tx   d 8 2F 60 60 00 01 00 00 00``
     (with or without ``Length = ... BitCount = ... ID = ...``), error frames and internal events
     (``Start of measurement``, ``Statistic:``, ``CAN 1 Status:...``; kept as events, not frames).
+    Read and written here rather than by python-can's ASCReader / ASCWriter (the tests check
+    that both read ours and that we read theirs): python-can 4's reader drops a frame line it
+    cannot match (a wrong direction, a stray word) without a word, takes fewer data bytes than
+    the DLC says, ignores ``timestamps relative`` and names no line; its writer dates the file
+    with the time of writing (no reproducible file), writes the trigger block's milliseconds
+    unpadded and 9-wide float times, where CANalyzer writes ``hh:mm:ss.mmm AM/PM`` and 11.
 ``python-can``
     Anything else :class:`can.LogReader` reads (``.blf``, ``.trc``, ``.mf4``, ...), without line
     numbers.
