@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <cerrno>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
@@ -90,6 +91,19 @@ bool load_plan(const std::string& path, std::string& text, Plan& plan) {
     return false;
   }
   return true;
+}
+
+CLI::Validator whole_number(long lo, long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const long v = std::strtol(text.c_str(), &end, 10);
+        if (errno == 0 && end != text.c_str() && *end == '\0' && v >= lo && v <= hi) return "";
+        return "expected a whole number " + std::to_string(lo) + " .. " + std::to_string(hi) + ", got '" +
+               excerpt(text) + "'";
+      },
+      std::to_string(lo) + " .. " + std::to_string(hi));
 }
 
 int fault_exit_code(const Fault& fault, int signal) noexcept {

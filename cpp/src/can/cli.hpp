@@ -15,7 +15,8 @@
 
 namespace CLI {
 class App;
-}
+class Validator;
+}  // namespace CLI
 
 namespace serpentine::can {
 
@@ -75,6 +76,10 @@ void add_check_command(CLI::App& app, Command& chosen);  ///< check (cli_check.c
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+/// A CLI11 check: a whole number lo .. hi ("--steps: expected a whole number 1 .. 100000000, got
+/// 'x'"), where CLI11's own Range calls a word "not in range".
+CLI::Validator whole_number(long lo, long hi);
 
 /// The bytes of a file; false with `error` when it cannot be read.
 bool read_file(const std::string& path, std::string& text, std::string& error);

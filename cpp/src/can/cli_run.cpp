@@ -55,29 +55,29 @@ void add_bus_options(CLI::App& c, Options& o) {
       ->type_name("NODE=FILE");
   c.add_option("--cycle-us", o.cycle_us, "loop period, default 1000 (at most a quarter of --heartbeat-ms)")
       ->type_name("US")
-      ->check(CLI::Range(100L, 100'000L));
+      ->check(whole_number(100, 100'000));
   c.add_option("--sync-ms", o.sync_ms, "SYNC (and TPDO1) period, default 10 (at most --heartbeat-ms)")
       ->type_name("MS")
-      ->check(CLI::Range(1L, 1000L));
+      ->check(whole_number(1, 1000));
   c.add_option("--heartbeat-ms", o.heartbeat_ms,
                "heartbeat period of the host and of every drive, default 100 (a drive is missing after "
                "2.5 periods; the drives stop after 2.5 periods without ours)")
       ->type_name("MS")
-      ->check(CLI::Range(10L, 10'000L));
+      ->check(whole_number(10, 10'000));
   c.add_option("--sdo-timeout-ms", o.sdo_timeout_ms, "SDO answer, default 100")
       ->type_name("MS")
-      ->check(CLI::Range(1L, 60'000L));
+      ->check(whole_number(1, 60'000));
   c.add_option("--pdo-timeout-ms", o.pdo_timeout_ms,
                "TPDO1 silence and set-point acknowledge, default 100 or 10 SYNC periods")
       ->type_name("MS")
-      ->check(CLI::Range(2L, 60'000L));
+      ->check(whole_number(2, 60'000));
   c.add_option("--step-margin-ms", o.step_margin_ms,
                "step deadline beyond duration + tolerance + 10 %, default 100")
       ->type_name("MS")
-      ->check(CLI::Range(0L, 600'000L));
+      ->check(whole_number(0, 600'000));
   c.add_option("--tx-deadline-ms", o.tx_deadline_ms, "ENOBUFS retries, default 50")
       ->type_name("MS")
-      ->check(CLI::Range(1L, 60'000L));
+      ->check(whole_number(1, 60'000));
 }
 
 // What CLI11 cannot say per option: the options that must fit together.
@@ -416,7 +416,7 @@ void add_run_commands(CLI::App& app, Command& chosen) {
                 "move to the plan's start first instead of requiring the drives to be there");
   run->add_option("--steps", o->steps, "run steps 0..N-1 only")
       ->type_name("N")
-      ->check(CLI::Range(1L, 100'000'000L));
+      ->check(whole_number(1, 100'000'000));
   add_bus_options(*run, *o);
   CLI::App* retract = app.add_subcommand(
       "retract", "move the arm back through the history's steps to the start, deleting each row left");

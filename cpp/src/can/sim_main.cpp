@@ -33,6 +33,7 @@
 using namespace serpentine;
 using namespace serpentine::canopen;
 using serpentine::can::say;
+using serpentine::can::whole_number;
 
 namespace {
 
@@ -409,13 +410,13 @@ int parse(int argc, char** argv, Options& o) {
   app.add_option("--plan", o.plan, "the plan whose drives are simulated")->type_name("PLAN")->required();
   app.add_option("--fd", o.fd, "an open SOCK_SEQPACKET end to serve (one session)")
       ->type_name("N")
-      ->check(CLI::Range(0, 1'000'000));
+      ->check(whole_number(0, 1'000'000));
   app.add_option("--listen", o.listen, "a unix socket to serve sessions on, one after another")
       ->type_name("PATH")
       ->excludes("--fd");
   app.add_option("--start-step", o.start_step, "the drives start at step S's targets (default 0)")
       ->type_name("S")
-      ->check(CLI::Range(0, 100'000'000));
+      ->check(whole_number(0, 100'000'000));
   app.add_option("--report", o.report, "what the drives ended up doing")->type_name("FILE.json");
   const CLI::Validator fault_kind(
       [&o](std::string& name) {
@@ -430,21 +431,21 @@ int parse(int argc, char** argv, Options& o) {
   app.add_option("--fault", "the fault to inject (below)")->type_name("KIND")->check(fault_kind);
   app.add_option("--at-step", o.at_step, "the step of the fault (default 1)")
       ->type_name("K")
-      ->check(CLI::Range(0, 100'000'000));
+      ->check(whole_number(0, 100'000'000));
   app.add_option("--delay-ms", o.delay_ms, "after the step's first set-point (default 100)")
       ->type_name("D")
-      ->check(CLI::Range(0L, 100'000L));
-  app.add_option("--node", o.node, "the faulty node")->type_name("ID")->check(CLI::Range(1, 127));
+      ->check(whole_number(0, 100'000));
+  app.add_option("--node", o.node, "the faulty node")->type_name("ID")->check(whole_number(1, 127));
   app.add_option("--stall-ms", o.stall_ms, "tx-full: how long the host's frames go unread (default 400)")
       ->type_name("MS")
-      ->check(CLI::Range(1L, 100'000L));
+      ->check(whole_number(1, 100'000));
   app.add_option("--sessions", o.sessions, "host sessions to serve with --listen (default 1)")
       ->type_name("N")
-      ->check(CLI::Range(1, 1000));
+      ->check(whole_number(1, 1000));
   app.add_option("--linger-ms", o.linger_ms,
                  "how long the drives run on after the last session (default 500)")
       ->type_name("MS")
-      ->check(CLI::Range(0L, 100'000L));
+      ->check(whole_number(0, 100'000));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
