@@ -15,6 +15,7 @@ need=()
 [ -f /usr/include/eigen3/Eigen/Core ] || need+=(libeigen3-dev)
 [ -f /usr/include/gtest/gtest.h ] || need+=(libgtest-dev)
 [ -f /usr/include/sqlite3.h ] || need+=(libsqlite3-dev)  # the history of serpentine-can
+[ -f /usr/include/nlohmann/json.hpp ] || need+=(nlohmann-json3-dev)  # the teleop input log
 command -v clang-format >/dev/null || need+=(clang-format)
 command -v cmake >/dev/null || need+=(cmake)
 command -v chromium >/dev/null || need+=(chromium)  # headless, for the browser test of serpentine view
