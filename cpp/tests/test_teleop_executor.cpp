@@ -83,12 +83,13 @@ int count(const Flight& f, Event e) {
 TEST(TeleopExecutor, AdvancesAtTheFeedRate) {
   Executor ex(Planner(arm), limits, Rates{});
   const Flight f = fly(ex, Script{}.hold(2.0, 0, 0, 1.0).hold(1.0, 0, 0, 0.5).log);
-  ASSERT_EQ(f.periods.size(), 60u);
-  EXPECT_EQ(f.waypoints.size(), 60u);
-  EXPECT_EQ(ex.planner().history_size(), 61);
-  // 40 periods of 1 mm, then 20 of 0.5 mm, straight along +Y.
-  EXPECT_NEAR(ex.planner().tip().y(), arm.arm_length() + 50.0, 1e-9);
-  EXPECT_NEAR(ex.planner().base(), 50.0, 1e-9);
+  // The last sample acts until it goes stale: two periods after its t.
+  ASSERT_EQ(f.periods.size(), 62u);
+  EXPECT_EQ(f.waypoints.size(), 62u);
+  EXPECT_EQ(ex.planner().history_size(), 63);
+  // 40 periods of 1 mm, then 22 of 0.5 mm, straight along +Y.
+  EXPECT_NEAR(ex.planner().tip().y(), arm.arm_length() + 51.0, 1e-9);
+  EXPECT_NEAR(ex.planner().base(), 51.0, 1e-9);
   for (const PeriodResult& r : f.periods) EXPECT_EQ(r.motion, Motion::advance);
 }
 
@@ -115,7 +116,7 @@ TEST(TeleopExecutor, Fig22BendUpThenDownWhileAdvancingThenRetreat) {
   EXPECT_LT(most_down, -0.2);
   EXPECT_EQ(f.moved_while_disabled, 0);
   const int steps = p.history_size() - 1;
-  EXPECT_EQ(steps, static_cast<int>(s.log.size()) - count(f, Event::refused));
+  EXPECT_EQ(steps, static_cast<int>(s.log.size()) + 2 - count(f, Event::refused));
   // Retreat at full rate: every step is taken back, then the start refuses further retreat.
   Script back;
   back.log.push_back(s.log.back());
@@ -185,7 +186,7 @@ TEST(TeleopExecutor, DeadManReleaseMidMoveHaltsAndNothingMoves) {
   EXPECT_EQ(count(f, Event::released), 1);  // told once, not every period
   for (std::size_t k = 21; k < 50; ++k) EXPECT_EQ(f.periods[k].motion, Motion::none);
   EXPECT_TRUE(f.periods[50].waypoint);  // enable again: it moves on
-  EXPECT_EQ(f.waypoints.size(), 30u);
+  EXPECT_EQ(f.waypoints.size(), 32u);
 }
 
 TEST(TeleopExecutor, NeverMovesWhileEnableIsFalse) {
@@ -215,7 +216,7 @@ TEST(TeleopExecutor, StaleInputHaltsUntilFreshInput) {
   s.log.push_back(late);
   const Flight f = fly(ex, s.log);
   // Periods at gap_start + 0.05 and + 0.1 still use the last sample (not yet 2 periods old).
-  ASSERT_EQ(f.periods.size(), 16u);
+  ASSERT_EQ(f.periods.size(), 18u);
   EXPECT_TRUE(f.periods[10].waypoint);  // 0.05 s old
   EXPECT_TRUE(f.periods[11].waypoint);  // 0.1 s: two periods, not more
   EXPECT_EQ(f.periods[12].event, Event::stale);
@@ -223,6 +224,7 @@ TEST(TeleopExecutor, StaleInputHaltsUntilFreshInput) {
   for (std::size_t k = 12; k < 15; ++k) EXPECT_FALSE(f.periods[k].waypoint) << k;
   EXPECT_EQ(count(f, Event::stale), 1);
   EXPECT_TRUE(f.periods[15].waypoint);  // fresh again
+  EXPECT_TRUE(f.periods[17].waypoint);  // and fresh until two periods after it
 }
 
 TEST(TeleopExecutor, ClosedInputEndsTheSession) {
@@ -260,10 +262,10 @@ TEST(TeleopExecutor, AimTurnsOnlyTheDistalJoint) {
   s.hold(1.0, 0, 1.0, 0, true, true);
   for (Command& c : s.log) c.t += 1.0;
   const Flight f = fly(ex, s.log);
-  EXPECT_EQ(f.waypoints.size(), 20u);
+  EXPECT_EQ(f.waypoints.size(), 22u);
   const Angles after = ex.planner().angles();
   EXPECT_EQ(after.topRows(arm.sections() - 1), before.topRows(arm.sections() - 1));
-  EXPECT_NEAR(after(arm.sections() - 1, 1), pi / 18.0, 1e-9);  // 10 deg/s for 1 s
+  EXPECT_NEAR(after(arm.sections() - 1, 1), 1.1 * pi / 18.0, 1e-9);  // 10 deg/s for 22 periods
   // Aiming on into the limit: refused at 30 deg, held.
   Script more;
   more.hold(4.0, 0, 1.0, 0, true, true);

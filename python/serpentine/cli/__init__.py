@@ -45,6 +45,7 @@ COMMANDS = (
     ".init",
     ".encoders",
     ".run",
+    ".teleop",
     ".urdf",
     ".demo",
     ".view",

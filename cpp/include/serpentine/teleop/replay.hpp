@@ -1,8 +1,10 @@
 #pragma once
 // An input log flown on the control clock, as a session samples it: periods start at
-// t0 + k * period (t0 the first sample's t, k = 0, 1, ...) until the last sample; each takes the
-// newest sample at or before its start, so a gap in the log goes stale as a silent device does
-// and samples faster than the period are thinned as a device's would be. The same log always
+// t0 + k * period (t0 the first sample's t, k = 0, 1, ...); each takes the newest sample at or
+// before its start, so a gap in the log goes stale as a silent device does and samples faster
+// than the period are thinned as a device's would be. The log ends as a device that stops
+// sending: its last sample acts for as long as it is fresh (until two periods after its t), and
+// the session ends there. The same log always
 // gives the same periods and the same steps (a session records the samples it used, with t on
 // this clock, so its log replays to the same steps).
 
@@ -29,7 +31,7 @@ template <class OnPeriod>
 void replay(Executor& executor, const std::vector<Command>& log, OnPeriod&& on_period) {
   if (log.empty()) return;
   const double period = executor.rates().period, t0 = log.front().t;
-  const double periods = std::floor((log.back().t - t0) / period * (1.0 + 1e-12)) + 1.0;
+  const double periods = std::floor((log.back().t - t0) / period * (1.0 + 1e-12) + 1e-9) + 3.0;
   if (!(periods <= max_replay_periods))
     throw std::invalid_argument("input log spans " + std::to_string(log.back().t - t0) + " s, more than " +
                                 std::to_string(max_replay_periods) + " periods of " + std::to_string(period) +

@@ -1,0 +1,119 @@
+"""``serpentine teleop``: fly the arm by hand (docs/design.md §5a), here from an input log on
+simulated drives.
+
+The C++ executor flies the log on the control clock (serpentine.teleop.replay): each period's
+command becomes one planner motion within the drives' limits, or a refusal that holds the arm.
+The arrangements it reaches are then executed on the simulated CiA 402 drives (the C++ drive
+simulator, one per node, on python-can's virtual bus, simulated time) by the controller of
+``serpentine run``, which commits every completed step to the SQLite history; the operator's
+events (refusals with the planner's reason, dead-man, stale input) go into its events table.
+Live sources (a gamepad, the terminal keyboard) and real buses are not wired yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_parser"]
+
+_EXIT_SETUP = 1
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    from .run import _whole
+    from .types import positive_float
+
+    p = sub.add_parser(
+        "teleop",
+        help="fly the arm by hand from an input log (JSON lines) on simulated drives",
+        description="Manual navigation: an input log (one JSON object per control period: t, yaw, pitch, "
+        "feed, enable, and the buttons quick_stop, aim) flown through the online executor and executed on "
+        "simulated CiA 402 drives, every step committed to the history. Exit 0 when the session is done.",
+    )
+    p.add_argument("--simulate", action="store_true", help="simulated drives on python-can's virtual bus")
+    p.add_argument("--input", metavar="FILE.jsonl", required=True, help="the input log to fly")
+    p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per completed step")
+    p.add_argument("--manipulator", metavar="FILE", help="manipulator TOML file (default: the prototype)")
+    p.add_argument(
+        "--record", metavar="FILE.jsonl", help="write the sample each period used (replays the same)"
+    )
+    p.add_argument(
+        "--period-ms", type=_whole(1, 1000), default=50, metavar="MS", help="control period (default 50)"
+    )
+    p.add_argument("--tip-speed", type=positive_float, default=20.0, metavar="MM_S", help="mm/s at full feed")
+    p.add_argument(
+        "--turn-rate", type=positive_float, default=3.0, metavar="DEG_S", help="deg/s at full yaw/pitch"
+    )
+    p.add_argument(
+        "--aim-rate", type=positive_float, default=10.0, metavar="DEG_S", help="deg/s while aiming"
+    )
+    p.add_argument(
+        "--cycle-us",
+        type=_whole(100, 100_000),
+        default=1000,
+        metavar="US",
+        help="drive loop period (default 1000)",
+    )
+    p.set_defaults(run=_cmd_teleop)
+    return p
+
+
+def _cmd_teleop(args) -> int:
+    from .. import can as scan
+    from .. import teleop
+    from ..manipulator import Manipulator
+    from ..plan import plan_motion
+
+    if not args.simulate:
+        print(
+            "serpentine teleop: error: expected --simulate (real buses are not wired to teleop yet)",
+            file=sys.stderr,
+        )
+        return 2
+    m = Manipulator.prototype() if args.manipulator is None else Manipulator.from_toml(args.manipulator)
+    rates = teleop.Rates(args.period_ms / 1000.0, args.tip_speed, args.turn_rate, args.aim_rate)
+    flown = teleop.replay(m, args.input, rates=rates)
+    if args.record is not None:
+        teleop.write_input_log(args.record, flown.samples)
+    moves = len(flown.arrangements) - 1
+    print(
+        f"teleop: {args.input}: {flown.periods} periods of {args.period_ms} ms, {moves} moves, "
+        f"{sum(e.kind == 'refused' for e in flown.events)} refused periods"
+    )
+    shown = None
+    for e in flown.events:  # a refusal held for many periods is told once
+        if e.message != shown:
+            print(f"  t = {e.time:8.3f} s  after move {e.moves}: {e.message}")
+            shown = e.message
+    plan = plan_motion(m, flown.arrangements)
+    network = scan.SimulatedNetwork.for_plan(plan)
+    try:
+        runner = scan.PlanRunner(
+            plan,
+            network.host_bus(),
+            config=scan.default_config(),
+            clock=network.clock(),
+            period=args.cycle_us * 1e-6,
+            history=args.history,
+            simulated=True,
+            handle_signals=True,
+        )
+        result = runner.run()
+    except (ValueError, scan.HistoryError) as exc:
+        print(f"serpentine teleop: error: {exc}", file=sys.stderr)
+        return _EXIT_SETUP
+    finally:
+        network.close()
+    if args.history is not None and result.completed:
+        with scan.History(args.history) as history:
+            history.log_event(
+                "teleop", None, f"input log {args.input}: {flown.periods} periods, {moves} moves"
+            )
+            for e in flown.events:
+                history.log_event(f"teleop_{e.kind}", e.moves, e.message)
+    for line in result.summary_lines():
+        print(line)
+    if not result.completed:
+        print(f"serpentine teleop: FAULT: {result.reason}", file=sys.stderr)
+    return result.exit_code

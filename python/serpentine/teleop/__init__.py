@@ -1,0 +1,202 @@
+"""Manual navigation (docs/design.md §5a): the operator flies the arm, the planner runs in the loop.
+
+The rules live in the C++ core (``cpp/include/serpentine/teleop``): the operator command, the
+input log (JSON lines, one sample per control period), the gamepad decoders and the online
+executor, which turns each period's command into one planner motion (advance steered relative to
+the distal frame, retract along the history, aim the distal section) within the drives' limits.
+This module binds them: :func:`replay` flies an input log without any bus and returns the
+arrangements the arm passes through, for analysis; ``serpentine teleop`` (``serpentine.cli.teleop``)
+flies one on simulated drives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..errors import InputError
+from ..manipulator import Manipulator
+from ..planner import Arrangement, Planner
+
+__all__ = [
+    "Command",
+    "Rates",
+    "TeleopEvent",
+    "Replay",
+    "read_input_log",
+    "parse_input_log",
+    "format_input_log",
+    "write_input_log",
+    "replay",
+]
+
+#: One sample of the operator's input: t (s), yaw, pitch, feed in [-1, 1], enable (the dead-man),
+#: quick_stop, aim (buttons). Keyword arguments: ``Command(t=0.05, feed=1.0, enable=True)``.
+Command = _core.Command
+
+
+@dataclass(frozen=True)
+class Rates:
+    """Rates at full deflection and the control period.
+
+    period_s: one command, one motion, one waypoint; tip_speed_mm_s: tip travel at |feed| = 1;
+    turn_rate_deg_s: turn of the travel direction at |yaw| or |pitch| = 1 and full feed (the stick
+    sets the path's curvature, turn rate / tip speed); aim_rate_deg_s: turn of the distal section
+    while aiming. The tip speed is bounded by the feed drive, the per-step axis moves by every
+    drive's maximum velocity.
+    """
+
+    period_s: float = 0.05
+    tip_speed_mm_s: float = 20.0
+    turn_rate_deg_s: float = 3.0
+    aim_rate_deg_s: float = 10.0
+
+    def core(self):
+        return _core.TeleopRates(
+            period=self.period_s,
+            tip_speed=self.tip_speed_mm_s,
+            turn_rate=math.radians(self.turn_rate_deg_s),
+            aim_rate=math.radians(self.aim_rate_deg_s),
+        )
+
+
+@dataclass(frozen=True)
+class TeleopEvent:
+    """Something the operator is told: a refusal (with the planner's reason), the dead-man
+    released, stale or lost input, quick stop.
+
+    time: the period's start, s; kind: 'refused', 'released', 'stale', 'input_lost', 'quick_stop',
+    'invalid_command'; motion: what was tried ('advance', 'retract', 'aim', 'none'); moves: how
+    many moves the arm had made before it (the index of the arrangement it holds); message: words.
+    """
+
+    time: float
+    kind: str
+    motion: str
+    moves: int
+    message: str
+
+
+@dataclass(frozen=True, eq=False)
+class Replay:
+    """A flown input log.
+
+    arrangements: the start, then the arrangement after every period the arm moved; times: when
+    each is due (the start at the first sample, the others one period after their period began),
+    s; targets (K, A) int64: the axis targets of each (counts); events: what the operator was told;
+    periods: control periods flown; samples: the sample each period used (a recording of them
+    replays to the same steps); history: the planner's history at the end (what retract goes back
+    along; an entry per net step, after retracts).
+    """
+
+    arrangements: list
+    times: np.ndarray
+    targets: np.ndarray
+    events: list
+    periods: int
+    samples: list
+    history_size: int
+
+
+def _input_error(exc: ValueError) -> InputError:
+    message = exc.args[0] if exc.args else str(exc)
+    return InputError(str(message))
+
+
+def parse_input_log(text: str, source: str = "input log") -> list:
+    """Every command of an input log's text; :class:`InputError` names the line, key and what is
+    allowed."""
+    try:
+        return _core.read_input_log_text(text, source)
+    except _core.InputLogError as exc:
+        raise _input_error(exc) from None
+
+
+def read_input_log(path) -> list:
+    """Every command of the input-log file at ``path``."""
+    try:
+        return _core.read_input_log_file(str(path))
+    except _core.InputLogError as exc:
+        raise _input_error(exc) from None
+
+
+def format_input_log(commands) -> str:
+    """The input log's text of ``commands`` (one line each, numbers in shortest round-trip form)."""
+    return "".join(_core.input_log_line(c) + "\n" for c in commands)
+
+
+def write_input_log(path, commands) -> None:
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(format_input_log(commands))
+
+
+def replay(m: Manipulator, log, *, rates: Rates | None = None, start: Planner | None = None) -> Replay:
+    """Flies an input log (a path, or a list of :data:`Command`) on ``m`` with no bus: the
+    executor of the C++ core on the control clock, exactly as a session runs it.
+
+    ``start``: a planner to start from (its history is what retract goes back along); default the
+    arm straight on the rail with the base at 0. Raises :class:`InputError` for a bad log or
+    rates the drives cannot follow.
+    """
+    if not isinstance(m, Manipulator):
+        raise InputError(f"m: expected a Manipulator, got {type(m).__name__}")
+    commands = (
+        read_input_log(log) if isinstance(log, (str, bytes)) or hasattr(log, "__fspath__") else list(log)
+    )
+    rates = rates or Rates()
+    from ..plan import drive_limits
+
+    limits = drive_limits(m)
+    limits_dict = {
+        "max_velocity": limits.max_velocity,
+        "max_acceleration": limits.max_acceleration,
+        "min_position": limits.min_position,
+        "max_position": limits.max_position,
+        "end_tolerance": limits.end_tolerance,
+    }
+    planner = start._core if start is not None else Planner(m)._core
+    try:
+        executor = _core.TeleopExecutor(planner, limits_dict, rates.core(), max(len(commands), 1) + 16)
+    except ValueError as exc:
+        raise InputError(f"teleop rates: {exc}") from None
+    arrangements = [Arrangement(*executor.current())]
+    t0 = commands[0].t if commands else 0.0
+    times, targets, events, samples = [t0], [executor.targets], [], []
+
+    def on_period(command, result) -> None:
+        samples.append(
+            _core.Command(
+                t=command.t,
+                yaw=command.yaw,
+                pitch=command.pitch,
+                feed=command.feed,
+                enable=command.enable,
+                quick_stop=command.quick_stop,
+                aim=command.aim,
+            )
+        )
+        if result.waypoint:
+            arrangements.append(Arrangement(*executor.current()))
+            times.append(result.time + rates.period_s)
+            targets.append(executor.targets)
+        if result.event != "none":
+            events.append(
+                TeleopEvent(result.time, result.event, result.motion, len(arrangements) - 1, result.message)
+            )
+
+    try:
+        executor.replay(commands, on_period)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    return Replay(
+        arrangements,
+        np.asarray(times, dtype=float),
+        np.asarray(targets, dtype=np.int64),
+        events,
+        len(samples),
+        samples,
+        executor.history_size,
+    )
