@@ -364,3 +364,87 @@ TEST(TeleopExecutor, PeriodsRunWithoutTheHeap) {
   EXPECT_GT(waypoints, 100);
   EXPECT_GT(refused, 0);
 }
+
+#include "serpentine/teleop/stream.hpp"
+
+namespace {
+
+/// Flies `log` into a set-point stream of `sync` s per set-point (period / sync set-points per
+/// executor period): the feed axis' velocity at every set-point, and whether it ended at rest on
+/// the last waypoint.
+struct Streamed {
+  std::vector<double> feed_velocity;
+  double rest_after_release = -1.0;  // s from the release to rest
+  bool at_last_waypoint = false;
+};
+
+Streamed stream_flight(Executor& ex, const std::vector<Command>& log, double sync) {
+  const int per_period = static_cast<int>(std::lround(ex.rates().period / sync));
+  StreamOptions options;
+  options.period = sync;
+  SetpointStream stream(ex.limits().max_velocity, ex.limits().max_acceleration, ex.targets().cast<double>(),
+                        options);
+  const int axes = static_cast<int>(ex.targets().size()), feed = axes - 1;
+  Eigen::VectorXd scratch(axes), position(axes), velocity(axes);
+  Streamed out;
+  double released = -1.0, t = 0.0;
+  const auto run = [&] {
+    for (int k = 0; k < per_period; ++k) {
+      stream.next(position, velocity);
+      t += sync;
+      out.feed_velocity.push_back(velocity[feed]);
+      if (released >= 0 && out.rest_after_release < 0 && !stream.moving())
+        out.rest_after_release = t - released;
+      for (int a = 0; a < axes; ++a) {
+        EXPECT_LE(std::abs(velocity[a]), static_cast<double>(ex.limits().max_velocity[a]) * (1 + 1e-9));
+      }
+    }
+  };
+  replay(ex, log, [&](const Command&, const PeriodResult& r) {
+    if (r.event == Event::released) released = t;
+    EXPECT_EQ(to_stream(r, ex, stream, scratch), StreamStatus::ok);
+    run();
+  });
+  for (int k = 0; k < 40; ++k) run();
+  out.at_last_waypoint = (position - ex.targets().cast<double>()).cwiseAbs().maxCoeff() < 1e-6;
+  return out;
+}
+
+}  // namespace
+
+TEST(TeleopStream, AxisVelocityDoesNotDropBetweenPeriodsAtConstantInput) {
+  Executor ex(Planner(arm), limits, Rates{});
+  Script s;
+  s.hold(3.0, 0.3, -0.2, 1.0).hold(0.5, 0, 0, 1.0, false);
+  const Streamed f = stream_flight(ex, s.log, 0.01);
+  // After the start-up (0.5 s), every set-point of the constant input moves the feed at about
+  // 20 mm/s (20000 counts/s; measured 17500 .. 21400: the base's share of each steered step
+  // varies, and the stream follows it): no stop and restart between the executor's periods.
+  double slowest = 1e300, fastest = 0;
+  for (std::size_t k = 50; k < 300; ++k) {
+    slowest = std::min(slowest, f.feed_velocity[k]);
+    fastest = std::max(fastest, f.feed_velocity[k]);
+  }
+  EXPECT_GT(slowest, 0.8 * 20000.0);
+  EXPECT_LT(fastest, 1.2 * 20000.0);
+  // Released: at rest on the last committed arrangement, within 0.25 s.
+  EXPECT_TRUE(f.at_last_waypoint);
+  EXPECT_GE(f.rest_after_release, 0.0);
+  EXPECT_LE(f.rest_after_release, 0.25);
+  RecordProperty("rest_after_release_s", std::to_string(f.rest_after_release));
+  std::printf(
+      "teleop stream: feed velocity %.0f .. %.0f counts/s at constant input; at rest %.3f s after "
+      "the release\n",
+      slowest, fastest, f.rest_after_release);
+}
+
+TEST(TeleopStream, ARefusalHoldsTheArmOnTheLastCommittedArrangement) {
+  Rates sharp;
+  sharp.turn_rate = pi / 18.0;
+  Executor ex(Planner(arm), limits, sharp);
+  Script s;
+  s.hold(1.0, 0, 0, 1.0).hold(15.0, 1.0, 0, 1.0);  // into the limit: refused from some period on
+  const Streamed f = stream_flight(ex, s.log, 0.01);
+  EXPECT_TRUE(f.at_last_waypoint);
+  EXPECT_EQ(f.feed_velocity.back(), 0.0);
+}

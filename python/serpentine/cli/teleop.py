@@ -81,11 +81,10 @@ def _cmd_teleop(args) -> int:
         f"teleop: {args.input}: {flown.periods} periods of {args.period_ms} ms, {moves} moves, "
         f"{sum(e.kind == 'refused' for e in flown.events)} refused periods"
     )
-    shown = None
-    for e in flown.events:  # a refusal held for many periods is told once
-        if e.message != shown:
-            print(f"  t = {e.time:8.3f} s  after move {e.moves}: {e.message}")
-            shown = e.message
+    told = _told(flown.events)
+    for e, periods in told:
+        again = f" ({periods} periods)" if periods > 1 else ""
+        print(f"  t = {e.time:8.3f} s  after move {e.moves}: {e.message}{again}")
     plan = plan_motion(m, flown.arrangements)
     network = scan.SimulatedNetwork.for_plan(plan)
     try:
@@ -110,10 +109,27 @@ def _cmd_teleop(args) -> int:
             history.log_event(
                 "teleop", None, f"input log {args.input}: {flown.periods} periods, {moves} moves"
             )
-            for e in flown.events:
-                history.log_event(f"teleop_{e.kind}", e.moves, e.message)
+            for e, periods in told:
+                again = (
+                    f" ({periods} periods from t = {e.time:.3f} s)"
+                    if periods > 1
+                    else f" (t = {e.time:.3f} s)"
+                )
+                history.log_event(f"teleop_{e.kind}", e.moves, e.message + again)
     for line in result.summary_lines():
         print(line)
     if not result.completed:
         print(f"serpentine teleop: FAULT: {result.reason}", file=sys.stderr)
     return result.exit_code
+
+
+def _told(events) -> list:
+    """The events as the operator is told them: a refusal repeated period after period (the
+    operator holding the stick into a limit) once, with the number of periods it lasted."""
+    out = []
+    for e in events:
+        if out and out[-1][0].message == e.message and out[-1][0].moves == e.moves:
+            out[-1][1] += 1
+        else:
+            out.append([e, 1])
+    return [(e, n) for e, n in out]
