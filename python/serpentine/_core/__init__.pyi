@@ -2,12 +2,13 @@
 The compiled C++ core of serpentine. Use the Python package, not this module.
 """
 from __future__ import annotations
+import collections.abc
 import numpy
 import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian']
+__all__: list[str] = ['AxisBinding', 'Command', 'FollowCursor', 'GamepadMap', 'GamepadState', 'InputLogError', 'InputLogReader', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'PeriodResult', 'Planner', 'Status', 'StepResult', 'TeleopExecutor', 'TeleopRates', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'input_log_line', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_input_log_file', 'read_input_log_text', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'teleop_steer_angle', 'tip_jacobian']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -270,6 +271,228 @@ class Planner:
     @property
     def tip_direction(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         ...
+class InputLogError(ValueError):
+    pass
+class Command:
+    """
+    One sample of the operator's input (docs/design.md §5a).
+    """
+    aim: bool
+    enable: bool
+    quick_stop: bool
+    def __init__(self, *, t: typing.SupportsFloat | typing.SupportsIndex = 0.0, yaw: typing.SupportsFloat | typing.SupportsIndex = 0.0, pitch: typing.SupportsFloat | typing.SupportsIndex = 0.0, feed: typing.SupportsFloat | typing.SupportsIndex = 0.0, enable: bool = False, quick_stop: bool = False, aim: bool = False) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def feed(self) -> float:
+        ...
+    @feed.setter
+    def feed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pitch(self) -> float:
+        ...
+    @pitch.setter
+    def pitch(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+    @t.setter
+    def t(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def yaw(self) -> float:
+        ...
+    @yaw.setter
+    def yaw(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class InputLogReader:
+    """
+    Reads an input log line by line (a pipe as lines come).
+    """
+    def __init__(self, source: str = 'input log') -> None:
+        ...
+    def read_line(self, line: str) -> Command:
+        ...
+    @property
+    def line(self) -> int:
+        ...
+class AxisBinding:
+    invert: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def code(self) -> int:
+        ...
+    @code.setter
+    def code(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def maximum(self) -> float:
+        ...
+    @maximum.setter
+    def maximum(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def minimum(self) -> float:
+        ...
+    @minimum.setter
+    def minimum(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class GamepadMap:
+    """
+    Which axes and buttons make the command, and the dead zone.
+    """
+    feed: AxisBinding
+    pitch: AxisBinding
+    yaw: AxisBinding
+    @staticmethod
+    def xbox_evdev() -> GamepadMap:
+        ...
+    @staticmethod
+    def xbox_js() -> GamepadMap:
+        ...
+    def __init__(self) -> None:
+        ...
+    @property
+    def aim(self) -> int:
+        ...
+    @aim.setter
+    def aim(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dead_zone(self) -> float:
+        ...
+    @dead_zone.setter
+    def dead_zone(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def enable(self) -> int:
+        ...
+    @enable.setter
+    def enable(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def quick_stop(self) -> int:
+        ...
+    @quick_stop.setter
+    def quick_stop(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class GamepadState:
+    """
+    A gamepad's state from the kernel's event records.
+    """
+    def __init__(self, map: GamepadMap) -> None:
+        ...
+    def apply_evdev_bytes(self, data: bytes) -> int:
+        """
+        Applies whole input_event records (24 bytes); returns the bytes used.
+        """
+    def apply_js_bytes(self, data: bytes) -> int:
+        """
+        Applies whole js_event records (8 bytes); returns the bytes used.
+        """
+    def command(self, t: typing.SupportsFloat | typing.SupportsIndex) -> Command:
+        ...
+class TeleopRates:
+    """
+    Rates at full deflection and the control period.
+    """
+    def __init__(self, *, period: typing.SupportsFloat | typing.SupportsIndex = 0.05, tip_speed: typing.SupportsFloat | typing.SupportsIndex = 20.0, turn_rate: typing.SupportsFloat | typing.SupportsIndex = 0.05235987755982988, aim_rate: typing.SupportsFloat | typing.SupportsIndex = 0.17453292519943295) -> None:
+        ...
+    @property
+    def aim_rate(self) -> float:
+        ...
+    @aim_rate.setter
+    def aim_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @period.setter
+    def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tip_speed(self) -> float:
+        ...
+    @tip_speed.setter
+    def tip_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def turn_rate(self) -> float:
+        ...
+    @turn_rate.setter
+    def turn_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PeriodResult:
+    """
+    The outcome of one control period.
+    """
+    @property
+    def axis(self) -> int:
+        ...
+    @property
+    def event(self) -> str:
+        ...
+    @property
+    def halt(self) -> bool:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def motion(self) -> str:
+        ...
+    @property
+    def speed_ratio(self) -> float:
+        ...
+    @property
+    def step(self) -> StepResult:
+        ...
+    @property
+    def steps(self) -> int:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+    @property
+    def waypoint(self) -> bool:
+        ...
+    @property
+    def why(self) -> str:
+        ...
+class TeleopExecutor:
+    """
+    The online executor of manual navigation (sans-IO).
+    """
+    def __init__(self, start: Planner, limits: dict, rates: TeleopRates, max_steps: typing.SupportsInt | typing.SupportsIndex = 32768) -> None:
+        ...
+    def current(self) -> tuple:
+        """
+        (angles, base, joints, deviation) of the arrangement now.
+        """
+    def lost(self, now: typing.SupportsFloat | typing.SupportsIndex) -> PeriodResult:
+        ...
+    def period(self, command: Command, now: typing.SupportsFloat | typing.SupportsIndex) -> PeriodResult:
+        ...
+    def replay(self, log: collections.abc.Sequence[Command], on_period: collections.abc.Callable[[Command, PeriodResult], None]) -> None:
+        """
+        Flies the log on the control clock, calling on_period(command, result) after every period.
+        """
+    @property
+    def ended(self) -> bool:
+        ...
+    @property
+    def history_size(self) -> int:
+        ...
+    @property
+    def session_start(self) -> int:
+        ...
+    @property
+    def targets(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"]:
+        ...
 def arrangement_targets(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.int64]:
     """
     Absolute targets (T, A) in counts of arrangements: angles (T, N, 2), base (T,) mm.
@@ -339,6 +562,10 @@ def gap_length_range(model: Model, alpha_limit: typing.SupportsFloat | typing.Su
     """
     Shortest and longest gap (mm) of cable angle phi across one joint within |alpha|, |theta| limits.
     """
+def input_log_line(command: Command) -> str:
+    """
+    One input-log line (no newline).
+    """
 def joints_to_angles(model: Model, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int32]]:
     """
     Analytic inverse: joint points (T, N+1, 3) -> (angles (T, N, 2), max link length error (T,), section of that error (T,)).
@@ -372,6 +599,14 @@ def reach_excess(model: Model, target: typing.Annotated[numpy.typing.ArrayLike, 
     """
     How far `target` lies beyond the reach of the rail and the arm, mm (<= 0 within it).
     """
+def read_input_log_file(path: str) -> list[Command]:
+    """
+    Every command of an input-log file.
+    """
+def read_input_log_text(text: str, source: str = 'input log') -> list[Command]:
+    """
+    Every command of an input log's text; raises InputLogError(message, line, key).
+    """
 def read_plan_text(text: str, verify_arrangements: bool = True, expected: Model = None) -> tuple:
     """
     The C++ plan reader: (None, plan dict) or ((line, field, message), None).
@@ -384,6 +619,10 @@ def rewrite_plan_text(text: str, replan: bool = False) -> str:
 def software_position_limits(model: Model) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"]]:
     """
     Software position limits 0x607D (counts) of every axis from the joint limits: (min (A,), max (A,)).
+    """
+def teleop_steer_angle(model: Model, rates: TeleopRates) -> float:
+    """
+    The steering angle at full deflection, rad.
     """
 def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, n]"]:
     """
