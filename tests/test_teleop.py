@@ -207,3 +207,55 @@ def test_serpentine_teleop_refuses_a_bad_log(tmp_path, capsys):
     assert main(["teleop", "--simulate", "--input", str(path)]) == 1
     assert 'line 1: key "feed" = 3: expected a number in [-1, 1]' in capsys.readouterr().err
     assert main(["teleop", "--input", str(path)]) == 2
+
+
+def _js(value: int, kind: int, number: int) -> bytes:
+    import struct
+
+    return struct.pack("=IhBB", 0, value, kind, number)  # struct js_event, native byte order
+
+
+class _Clock:
+    """A simulated clock for fly_live: sleep moves it on."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+    def sleep(self, seconds: float) -> None:
+        self.t += seconds
+
+
+def test_a_gamepad_on_a_pipe_flies_live_and_a_closed_pipe_ends_the_session():
+    import os
+
+    read, write = os.pipe()
+    source = teleop.DeviceSource(read, "js")
+    # RB held (enable) and the right stick full up (advance), as the js driver reports them.
+    os.write(write, _js(1, 0x81, 5) + _js(-32767, 0x02, 4))
+    clock = _Clock()
+    seen = []
+
+    def on_period(result):
+        seen.append(result)
+        if len(seen) == 5:
+            os.write(write, _js(0, 0x01, 5)[:5])  # half a record: applied once the rest comes
+        if len(seen) == 6:
+            os.write(write, _js(0, 0x01, 5)[5:])  # RB released
+        if len(seen) == 8:
+            os.close(write)  # unplugged
+
+    flown = teleop.fly_live(
+        Manipulator.prototype(), source, clock=clock, sleep=clock.sleep, on_period=on_period
+    )
+    source.close()
+    assert [e.kind for e in flown.events] == ["released", "input_lost"]
+    assert len(flown.arrangements) == 1 + 6  # moved until the release took effect
+    assert flown.arrangements[-1].base == pytest.approx(6.0, abs=1e-3)  # the stick reads 0.99997
+    assert flown.events[-1].time == pytest.approx(8 * PERIOD)
+    assert flown.samples[0].enable and flown.samples[0].feed == pytest.approx(1.0, abs=1e-4)
+    # The session's samples are its input log: replayed, the same moves.
+    again = teleop.replay(Manipulator.prototype(), flown.samples)
+    assert len(again.arrangements) == len(flown.arrangements)

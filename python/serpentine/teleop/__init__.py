@@ -31,6 +31,9 @@ __all__ = [
     "format_input_log",
     "write_input_log",
     "replay",
+    "DeviceSource",
+    "InputLost",
+    "fly_live",
 ]
 
 #: One sample of the operator's input: t (s), yaw, pitch, feed in [-1, 1], enable (the dead-man),
@@ -133,6 +136,79 @@ def write_input_log(path, commands) -> None:
         f.write(format_input_log(commands))
 
 
+class _Flight:
+    """The executor of one session and what it did, period by period."""
+
+    def __init__(self, m: Manipulator, rates: Rates, start: Planner | None, steps: int):
+        if not isinstance(m, Manipulator):
+            raise InputError(f"m: expected a Manipulator, got {type(m).__name__}")
+        from ..plan import drive_limits
+
+        limits = drive_limits(m)
+        limits_dict = {
+            "max_velocity": limits.max_velocity,
+            "max_acceleration": limits.max_acceleration,
+            "min_position": limits.min_position,
+            "max_position": limits.max_position,
+            "end_tolerance": limits.end_tolerance,
+        }
+        planner = start._core if start is not None else Planner(m)._core
+        try:
+            self.executor = _core.TeleopExecutor(planner, limits_dict, rates.core(), max(steps, 1) + 16)
+        except ValueError as exc:
+            raise InputError(f"teleop rates: {exc}") from None
+        self.rates = rates
+        self.arrangements = [Arrangement(*self.executor.current())]
+        self.times, self.targets = [None], [self.executor.targets]
+        self.events, self.samples = [], []
+
+    def period(self, command, now: float):
+        result = self.executor.period(command, now)
+        self.record(command, result)
+        return result
+
+    def lost(self, now: float):
+        result = self.executor.lost(now)
+        self.record(None, result)
+        return result
+
+    def record(self, command, result) -> None:
+        if self.times[0] is None:
+            self.times[0] = result.time
+        if command is not None:
+            c = command
+            self.samples.append(
+                _core.Command(
+                    t=c.t,
+                    yaw=c.yaw,
+                    pitch=c.pitch,
+                    feed=c.feed,
+                    enable=c.enable,
+                    quick_stop=c.quick_stop,
+                    aim=c.aim,
+                )
+            )
+        if result.waypoint:
+            self.arrangements.append(Arrangement(*self.executor.current()))
+            self.times.append(result.time + self.rates.period_s)
+            self.targets.append(self.executor.targets)
+        if result.event != "none":
+            moves = len(self.arrangements) - 1
+            self.events.append(TeleopEvent(result.time, result.event, result.motion, moves, result.message))
+
+    def result(self) -> Replay:
+        times = [0.0 if t is None else t for t in self.times]
+        return Replay(
+            self.arrangements,
+            np.asarray(times, dtype=float),
+            np.asarray(self.targets, dtype=np.int64),
+            self.events,
+            len(self.samples),
+            self.samples,
+            self.executor.history_size,
+        )
+
+
 def replay(m: Manipulator, log, *, rates: Rates | None = None, start: Planner | None = None) -> Replay:
     """Flies an input log (a path, or a list of :data:`Command`) on ``m`` with no bus: the
     executor of the C++ core on the control clock, exactly as a session runs it.
@@ -141,62 +217,14 @@ def replay(m: Manipulator, log, *, rates: Rates | None = None, start: Planner | 
     arm straight on the rail with the base at 0. Raises :class:`InputError` for a bad log or
     rates the drives cannot follow.
     """
-    if not isinstance(m, Manipulator):
-        raise InputError(f"m: expected a Manipulator, got {type(m).__name__}")
-    commands = (
-        read_input_log(log) if isinstance(log, (str, bytes)) or hasattr(log, "__fspath__") else list(log)
-    )
-    rates = rates or Rates()
-    from ..plan import drive_limits
-
-    limits = drive_limits(m)
-    limits_dict = {
-        "max_velocity": limits.max_velocity,
-        "max_acceleration": limits.max_acceleration,
-        "min_position": limits.min_position,
-        "max_position": limits.max_position,
-        "end_tolerance": limits.end_tolerance,
-    }
-    planner = start._core if start is not None else Planner(m)._core
+    is_path = isinstance(log, (str, bytes)) or hasattr(log, "__fspath__")
+    commands = read_input_log(log) if is_path else list(log)
+    flight = _Flight(m, rates or Rates(), start, len(commands))
     try:
-        executor = _core.TeleopExecutor(planner, limits_dict, rates.core(), max(len(commands), 1) + 16)
-    except ValueError as exc:
-        raise InputError(f"teleop rates: {exc}") from None
-    arrangements = [Arrangement(*executor.current())]
-    t0 = commands[0].t if commands else 0.0
-    times, targets, events, samples = [t0], [executor.targets], [], []
-
-    def on_period(command, result) -> None:
-        samples.append(
-            _core.Command(
-                t=command.t,
-                yaw=command.yaw,
-                pitch=command.pitch,
-                feed=command.feed,
-                enable=command.enable,
-                quick_stop=command.quick_stop,
-                aim=command.aim,
-            )
-        )
-        if result.waypoint:
-            arrangements.append(Arrangement(*executor.current()))
-            times.append(result.time + rates.period_s)
-            targets.append(executor.targets)
-        if result.event != "none":
-            events.append(
-                TeleopEvent(result.time, result.event, result.motion, len(arrangements) - 1, result.message)
-            )
-
-    try:
-        executor.replay(commands, on_period)
+        flight.executor.replay(commands, flight.record)
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    return Replay(
-        arrangements,
-        np.asarray(times, dtype=float),
-        np.asarray(targets, dtype=np.int64),
-        events,
-        len(samples),
-        samples,
-        executor.history_size,
-    )
+    return flight.result()
+
+
+from .sources import DeviceSource, InputLost, fly_live  # noqa: E402  (they use the classes above)
