@@ -238,7 +238,7 @@ def test_a_gamepad_on_a_pipe_flies_live_and_a_closed_pipe_ends_the_session():
     clock = _Clock()
     seen = []
 
-    def on_period(result):
+    def on_period(result, arrangement):
         seen.append(result)
         if len(seen) == 5:
             os.write(write, _js(0, 0x01, 5)[:5])  # half a record: applied once the rest comes
@@ -259,3 +259,29 @@ def test_a_gamepad_on_a_pipe_flies_live_and_a_closed_pipe_ends_the_session():
     # The session's samples are its input log: replayed, the same moves.
     again = teleop.replay(Manipulator.prototype(), flown.samples)
     assert len(again.arrangements) == len(flown.arrangements)
+
+
+def test_serpentine_teleop_flies_a_gamepad_live_until_it_is_gone(tmp_path, capsys):
+    import os
+    import threading
+
+    fifo = tmp_path / "js0"
+    os.mkfifo(fifo)
+    history = tmp_path / "h.db"
+    # The device: enable and full feed, then unplugged 1.5 s later (the only writer closes).
+    pad = os.open(fifo, os.O_RDWR)  # Linux opens a FIFO read-write without waiting
+    os.write(pad, _js(1, 0x81, 5) + _js(-32767, 0x82, 4))
+    unplug = threading.Timer(1.5, os.close, (pad,))
+    unplug.start()
+    code = main(["teleop", "--simulate", "--input", f"js:{fifo}", "--history", str(history)])
+    unplug.join()
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "the input is gone" in captured.out
+    moves = sqlite3.connect(history).execute("SELECT COUNT(*) FROM steps").fetchone()[0] - 1
+    assert moves >= 1  # it moved while the pad was there
+
+
+def test_serpentine_teleop_refuses_a_missing_device(capsys):
+    assert main(["teleop", "--simulate", "--input", "js:/nonexistent/js0"]) == 1
+    assert "cannot open /nonexistent/js0" in capsys.readouterr().err

@@ -32,7 +32,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "simulated CiA 402 drives, every step committed to the history. Exit 0 when the session is done.",
     )
     p.add_argument("--simulate", action="store_true", help="simulated drives on python-can's virtual bus")
-    p.add_argument("--input", metavar="FILE.jsonl", required=True, help="the input log to fly")
+    p.add_argument(
+        "--input",
+        metavar="FILE.jsonl|js:DEV|evdev:DEV",
+        required=True,
+        help="an input log to fly, or a gamepad flown live: js:/dev/input/jsN or evdev:/dev/input/eventN "
+        "(Xbox layout: RB held = enable, right stick y = feed, left stick = yaw/pitch, LB = aim, "
+        "B = quick stop)",
+    )
     p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per completed step")
     p.add_argument("--manipulator", metavar="FILE", help="manipulator TOML file (default: the prototype)")
     p.add_argument(
@@ -73,7 +80,10 @@ def _cmd_teleop(args) -> int:
         return 2
     m = Manipulator.prototype() if args.manipulator is None else Manipulator.from_toml(args.manipulator)
     rates = teleop.Rates(args.period_ms / 1000.0, args.tip_speed, args.turn_rate, args.aim_rate)
-    flown = teleop.replay(m, args.input, rates=rates)
+    if args.input.startswith(("js:", "evdev:")):
+        flown = _fly_live(m, args.input, rates)
+    else:
+        flown = teleop.replay(m, args.input, rates=rates)
     if args.record is not None:
         teleop.write_input_log(args.record, flown.samples)
     moves = len(flown.arrangements) - 1
@@ -121,6 +131,38 @@ def _cmd_teleop(args) -> int:
     if not result.completed:
         print(f"serpentine teleop: FAULT: {result.reason}", file=sys.stderr)
     return result.exit_code
+
+
+def _fly_live(m, spec: str, rates):
+    """The gamepad flown live in the planner loop (wall clock), a one-line status on stderr,
+    until quick stop, the device is gone or Ctrl-C."""
+    from .. import teleop
+
+    source = teleop.DeviceSource.open(spec)
+    print(
+        f"teleop: flying live from {spec}: hold RB (enable), right stick y feeds, left stick steers, "
+        "LB aims, B quick stop; Ctrl-C ends the session",
+        file=sys.stderr,
+    )
+    tty = sys.stderr.isatty()
+    last = [""]
+
+    def status(result, arrangement) -> None:
+        if result.event == "refused":
+            last[0] = result.message
+        if tty:
+            tip = ", ".join(f"{v:.1f}" for v in arrangement.tip)
+            line = f"t {result.time:7.2f} s  tip ({tip})  base {arrangement.base:7.2f} mm  {result.motion}"
+            sys.stderr.write(f"\r{line}  {last[0][:60]}\033[K")
+        elif result.event != "none":
+            print(f"t {result.time:7.2f} s  {result.message}", file=sys.stderr)
+
+    try:
+        return teleop.fly_live(m, source, rates=rates, on_period=status)
+    finally:
+        source.close()
+        if tty:
+            sys.stderr.write("\n")
 
 
 def _told(events) -> list:

@@ -81,7 +81,8 @@ def fly_live(
     """Flies ``source`` (anything with ``poll(now) -> Command``, raising :class:`InputLost`)
     through the executor, one period at a time on absolute deadlines, until the input is lost,
     quick stop, ``periods`` periods, or Ctrl-C. ``clock``/``sleep`` default to time.monotonic and
-    time.sleep (tests pass simulated ones); ``on_period(result)`` is called after every period."""
+    time.sleep (tests pass simulated ones); ``on_period(result, arrangement)`` is called after every
+    period with the arrangement the arm is at or moving to."""
     from . import Rates, _Flight
 
     rates = rates or Rates()
@@ -104,7 +105,7 @@ def fly_live(
                 break
             result = flight.period(command, now)
             if on_period is not None:
-                on_period(result)
+                on_period(result, flight.arrangements[-1])
             k += 1
             if flight.executor.ended:
                 break
