@@ -11,6 +11,7 @@ flies one on simulated drives.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -144,17 +145,10 @@ class _Flight:
             raise InputError(f"m: expected a Manipulator, got {type(m).__name__}")
         from ..plan import drive_limits
 
-        limits = drive_limits(m)
-        limits_dict = {
-            "max_velocity": limits.max_velocity,
-            "max_acceleration": limits.max_acceleration,
-            "min_position": limits.min_position,
-            "max_position": limits.max_position,
-            "end_tolerance": limits.end_tolerance,
-        }
+        limits = dataclasses.asdict(drive_limits(m))  # the dict the binding takes
         planner = start._core if start is not None else Planner(m)._core
         try:
-            self.executor = _core.TeleopExecutor(planner, limits_dict, rates.core(), max(steps, 1) + 16)
+            self.executor = _core.TeleopExecutor(planner, limits, rates.core(), max(steps, 1) + 16)
         except ValueError as exc:
             raise InputError(f"teleop rates: {exc}") from None
         self.rates = rates

@@ -141,7 +141,8 @@ inline double deflection(const AxisBinding& b, double raw, double dead_zone) noe
 class GamepadState {
  public:
   explicit GamepadState(GamepadMap map) : map_(map) {
-    for (AxisBinding* b : {&map_.yaw, &map_.pitch, &map_.feed}) raw_centre(*b);
+    const AxisBinding* axes[3] = {&map_.yaw, &map_.pitch, &map_.feed};
+    for (int i = 0; i < 3; ++i) raw_[i] = 0.5 * (axes[i]->minimum + axes[i]->maximum);  // centred
   }
 
   /// A joystick-API event (initial-state events included).
@@ -185,9 +186,6 @@ class GamepadState {
   const GamepadMap& map() const noexcept { return map_; }
 
  private:
-  void raw_centre(const AxisBinding& b) {
-    raw_[&b == &map_.yaw ? 0 : &b == &map_.pitch ? 1 : 2] = 0.5 * (b.minimum + b.maximum);
-  }
   void set_axis(int code, double value) noexcept {
     if (code == map_.yaw.code) raw_[0] = value;
     if (code == map_.pitch.code) raw_[1] = value;
