@@ -18,3 +18,8 @@ add_executable(can_bench can_bench.cpp)
 target_link_libraries(can_bench PRIVATE serpentine::serpentine)
 target_include_directories(can_bench PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src/can)
 target_compile_options(can_bench PRIVATE -Wall -Wextra)
+
+# The teleop executor's period and the set-point stream (issue 12).
+add_executable(teleop_bench teleop_bench.cpp)
+target_link_libraries(teleop_bench PRIVATE serpentine::serpentine)
+target_compile_options(teleop_bench PRIVATE -Wall -Wextra)
