@@ -22,7 +22,9 @@ goes to stderr):
   the plan executor over a whole helix plan against 19 simulated drives in simulated time (median,
   p99, max, jitter, per phase), frames per plan step and per second, the bus load at 1 Mbit/s and
   500 kbit/s (nominal and worst-case stuff bits, over the run and in the busiest 100 ms window), and
-  the real-time loop of ``serpentine-can`` against ``serpentine-can-sim`` over a socketpair.
+  the real-time loop of ``serpentine-can`` against ``serpentine-can-sim`` over a socketpair;
+- teleop (issue 12, ``bench/teleop_bench.py``, a third table): input-to-first-set-point latency and
+  per-period cost of the teleop executor + set-point stream at N = 6 and 10, and velocity continuity.
 
 Timings use ``time.perf_counter_ns`` and ``std::chrono::steady_clock``, warm-ups and medians. The
 benchmarks only print: nothing here asserts a timing. The whole run takes well under a minute on
@@ -37,8 +39,8 @@ Options
 --repeats R       Timed batches per measurement (default 21; C++ uses max(R, 31)).
 --quick           A smoke run: fewer repeats, 40 tip points, 2e4 steps of path growth.
 --json FILE       Also write every number measured to FILE.
---only SECTION    Run only this section: planner or can.
---skip SECTION    Leave this section out (planner or can).
+--only SECTION    Run only this section: planner, can or teleop.
+--skip SECTION    Leave this section out (planner, can or teleop).
 --can-runs R      Timed runs of the whole plan in simulated time (default 11; --quick 3).
 --can-scenario S  Scenario whose whole run is the CAN plan (default: helix).
 --rt-steps K      Steps of that plan run in real time over a socketpair (default 20; 0: not run).
@@ -547,7 +549,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--repeats", type=int, default=21, help="timed batches per measurement")
     parser.add_argument("--quick", action="store_true", help="a smoke run: fewer repeats and tip points")
     parser.add_argument("--json", type=Path, default=None, help="also write every number to this file")
-    sections = ("planner", "can")
+    sections = ("planner", "can", "teleop")
     parser.add_argument("--only", choices=sections, default=None, help="run only this section")
     parser.add_argument(
         "--skip", choices=sections, action="append", default=[], help="leave this section out"
@@ -654,7 +656,8 @@ def main(argv: list[str] | None = None) -> int:
         log(f"bench: warning: {busy:.2f} cores busy with other work: it will show in the timings")
     sp = import_serpentine()
 
-    targets = [t for s, t in (("planner", "planner_bench"), ("can", "can_bench")) if s in args.sections]
+    benches = (("planner", "planner_bench"), ("can", "can_bench"), ("teleop", "teleop_bench"))
+    targets = [t for s, t in benches if s in args.sections]
     optional = ("serpentine-can", "serpentine-can-sim") if "can" in args.sections and args.rt_steps else ()
     unbuilt: list[str] = []
     if not args.no_build:
@@ -672,6 +675,13 @@ def main(argv: list[str] | None = None) -> int:
         text, numbers["can"] = can_section(args, unbuilt)
         texts.append(text)
         compiler = compiler or f"{numbers['can']['simulated']['build']['compiler']}"
+    if "teleop" in args.sections:
+        sys.path.insert(0, str(Path(__file__).parent))
+        import teleop_bench
+
+        exe = args.build_dir / "bench" / "teleop_bench"
+        numbers["teleop"] = teleop_bench.run(exe, 300 if args.quick else 1000)
+        texts.append(teleop_bench.report(numbers["teleop"], markdown))
 
     cpu = _cpu_model()
     print(
