@@ -7,7 +7,8 @@ The arrangements it reaches are then executed on the simulated CiA 402 drives (t
 simulator, one per node, on python-can's virtual bus, simulated time) by the controller of
 ``serpentine run``, which commits every completed step to the SQLite history; the operator's
 events (refusals with the planner's reason, dead-man, stale input) go into its events table.
-Live sources (a gamepad, the terminal keyboard) and real buses are not wired yet.
+Live sources: a gamepad (js:DEV, evdev:DEV) or the terminal keyboard (keyboard); real buses are
+not wired yet.
 """
 
 from __future__ import annotations
@@ -34,11 +35,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--simulate", action="store_true", help="simulated drives on python-can's virtual bus")
     p.add_argument(
         "--input",
-        metavar="FILE.jsonl|js:DEV|evdev:DEV",
+        metavar="FILE.jsonl|js:DEV|evdev:DEV|keyboard",
         required=True,
         help="an input log to fly, or a gamepad flown live: js:/dev/input/jsN or evdev:/dev/input/eventN "
         "(Xbox layout: RB held = enable, right stick y = feed, left stick = yaw/pitch, LB = aim, "
-        "B = quick stop)",
+        "B = quick stop), or the terminal keyboard: keyboard (space = enable, w/s = feed, arrows = "
+        "yaw/pitch, a = aim, q = quick stop)",
     )
     p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per completed step")
     p.add_argument("--manipulator", metavar="FILE", help="manipulator TOML file (default: the prototype)")
@@ -80,8 +82,12 @@ def _cmd_teleop(args) -> int:
         return 2
     m = Manipulator.prototype() if args.manipulator is None else Manipulator.from_toml(args.manipulator)
     rates = teleop.Rates(args.period_ms / 1000.0, args.tip_speed, args.turn_rate, args.aim_rate)
-    if args.input.startswith(("js:", "evdev:")):
-        flown = _fly_live(m, args.input, rates)
+    if args.input.startswith(("js:", "evdev:")) or args.input == "keyboard":
+        try:
+            flown = _fly_live(m, args.input, rates)
+        except OSError as exc:
+            print(f"serpentine teleop: error: {exc}", file=sys.stderr)
+            return 2
     else:
         flown = teleop.replay(m, args.input, rates=rates)
     if args.record is not None:
@@ -134,16 +140,31 @@ def _cmd_teleop(args) -> int:
 
 
 def _fly_live(m, spec: str, rates):
-    """The gamepad flown live in the planner loop (wall clock), a one-line status on stderr,
-    until quick stop, the device is gone or Ctrl-C."""
+    """The gamepad or the terminal keyboard flown live in the planner loop (wall clock), a
+    one-line status on stderr, until quick stop, the device is gone or Ctrl-C."""
+    import contextlib
+
     from .. import teleop
 
-    source = teleop.DeviceSource.open(spec)
-    print(
-        f"teleop: flying live from {spec}: hold RB (enable), right stick y feeds, left stick steers, "
-        "LB aims, B quick stop; Ctrl-C ends the session",
-        file=sys.stderr,
-    )
+    with contextlib.ExitStack() as stack:
+        if spec == "keyboard":
+            stack.enter_context(teleop.cbreak(sys.stdin.fileno()))  # restored on any exit
+            source = teleop.KeyboardSource(sys.stdin.fileno())
+            help_line = f"teleop: flying live from the keyboard: {teleop.keyboard.HELP}"
+        else:
+            source = teleop.DeviceSource.open(spec)
+            stack.callback(source.close)
+            help_line = (
+                f"teleop: flying live from {spec}: hold RB (enable), right stick y feeds, left stick "
+                "steers, LB aims, B quick stop; Ctrl-C ends the session"
+            )
+        print(help_line, file=sys.stderr)
+        return _fly_with_status(m, source, rates)
+
+
+def _fly_with_status(m, source, rates):
+    from .. import teleop
+
     tty = sys.stderr.isatty()
     last = [""]
 
@@ -160,7 +181,6 @@ def _fly_live(m, spec: str, rates):
     try:
         return teleop.fly_live(m, source, rates=rates, on_period=status)
     finally:
-        source.close()
         if tty:
             sys.stderr.write("\n")
 

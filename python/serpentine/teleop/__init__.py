@@ -35,6 +35,8 @@ __all__ = [
     "DeviceSource",
     "InputLost",
     "fly_live",
+    "KeyboardSource",
+    "cbreak",
 ]
 
 #: One sample of the operator's input: t (s), yaw, pitch, feed in [-1, 1], enable (the dead-man),
@@ -221,4 +223,5 @@ def replay(m: Manipulator, log, *, rates: Rates | None = None, start: Planner | 
     return flight.result()
 
 
+from .keyboard import KeyboardSource, cbreak  # noqa: E402
 from .sources import DeviceSource, InputLost, fly_live  # noqa: E402  (they use the classes above)
