@@ -8,6 +8,7 @@ import json
 import os
 import pty
 import shutil
+import signal
 import subprocess
 import sys
 import termios
@@ -135,6 +136,21 @@ def test_serpentine_teleop_from_the_keyboard_through_a_pty(tmp_path):
     os.close(slave)
     reader.join(5)
     os.close(master)
+
+
+def test_sigterm_mid_session_leaves_the_terminal_restored(tmp_path):
+    master, slave = pty.openpty()
+    before = termios.tcgetattr(slave)
+    proc = subprocess.Popen(_teleop_command(tmp_path), stdin=slave, stdout=subprocess.PIPE, stderr=slave)
+    deadline = time.monotonic() + 60
+    while not termios.tcgetattr(slave)[3] & termios.ICANON == 0:  # until it is in cbreak
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
+    assert proc.returncode == -signal.SIGTERM
+    assert termios.tcgetattr(slave) == before
+    os.close(slave), os.close(master)
 
 
 @pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed")

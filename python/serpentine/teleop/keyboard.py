@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import termios
+import threading
 import tty
 
 from .. import _core
@@ -129,10 +131,22 @@ class KeyboardSource:
 @contextlib.contextmanager
 def cbreak(fd: int):
     """The terminal on ``fd`` in cbreak mode without echo for the block, restored after it (on an
-    exception or Ctrl-C too); its blocking flag as well."""
+    exception or Ctrl-C too); its blocking flag as well. SIGTERM and SIGHUP, which would end the
+    process without unwinding, restore the terminal first and then act as they would have."""
     if not os.isatty(fd):
         raise OSError(f"--input keyboard: file descriptor {fd} is not a terminal")
     saved, blocking = termios.tcgetattr(fd), os.get_blocking(fd)
+    previous = {}
+
+    def restore_and_resignal(signum, frame):
+        with contextlib.suppress(termios.error):
+            termios.tcsetattr(fd, termios.TCSANOW, saved)
+        signal.signal(signum, previous.pop(signum))
+        os.kill(os.getpid(), signum)
+
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            previous[signum] = signal.signal(signum, restore_and_resignal)
     try:
         tty.setcbreak(fd, termios.TCSANOW)
         attrs = termios.tcgetattr(fd)
@@ -142,3 +156,5 @@ def cbreak(fd: int):
     finally:
         termios.tcsetattr(fd, termios.TCSADRAIN, saved)
         os.set_blocking(fd, blocking)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
