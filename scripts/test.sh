@@ -17,6 +17,7 @@ need=()
 [ -f /usr/include/sqlite3.h ] || need+=(libsqlite3-dev)  # the history of serpentine-can
 [ -f /usr/include/openssl/evp.h ] || need+=(libssl-dev)  # the history's SHA-256 of the plan (libcrypto)
 [ -f /usr/include/CLI/CLI.hpp ] || need+=(libcli11-dev)  # the argv of serpentine-can and serpentine-can-sim
+[ -f /usr/include/nlohmann/json.hpp ] || need+=(nlohmann-json3-dev)  # the teleop input log
 command -v clang-format >/dev/null || need+=(clang-format)
 command -v cmake >/dev/null || need+=(cmake)
 command -v chromium >/dev/null || need+=(chromium)  # headless, for the browser test of serpentine view

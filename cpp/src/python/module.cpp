@@ -14,6 +14,7 @@ void bind_encoders(py::module_& m);
 void bind_canopen(py::module_& m);
 void bind_trajectory(py::module_& m);
 void bind_history(py::module_& m);
+void bind_teleop(py::module_& m);
 }  // namespace serpentine::python
 
 PYBIND11_MODULE(_core, m) {
@@ -27,4 +28,5 @@ PYBIND11_MODULE(_core, m) {
   serpentine::python::bind_canopen(m);
   serpentine::python::bind_trajectory(m);
   serpentine::python::bind_history(m);
+  serpentine::python::bind_teleop(m);
 }
