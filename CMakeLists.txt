@@ -26,6 +26,13 @@ if(NOT Eigen3_FOUND)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
 
+# toml++ (Debian libtomlplusplus-dev, header-only) reads the manipulator description files.
+find_package(tomlplusplus 3 QUIET CONFIG)
+if(NOT tomlplusplus_FOUND)
+  message(FATAL_ERROR "toml++ 3 not found: install libtomlplusplus-dev (Debian, header-only), which "
+    "serpentine uses to read manipulator description files (arm.toml)")
+endif()
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -34,7 +41,7 @@ add_library(serpentine::serpentine ALIAS serpentine)
 target_include_directories(serpentine INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(serpentine INTERFACE Eigen3::Eigen)
+target_link_libraries(serpentine INTERFACE Eigen3::Eigen tomlplusplus::tomlplusplus)
 target_compile_features(serpentine INTERFACE cxx_std_17)
 
 if(SERPENTINE_BUILD_TESTS)

@@ -100,8 +100,8 @@ import numpy as np
 
 from . import _core
 from ._arrays import as_array
-from .errors import ManipulatorError, SerpentineError
-from .manipulator import Manipulator, _toml_value
+from .errors import SerpentineError
+from .manipulator import Manipulator, _of
 
 __all__ = [
     "FORMAT",
@@ -127,20 +127,6 @@ VERSION = 1
 MAX_END_TOLERANCE_S = 0.1
 #: The most steps a plan file may give (``max_plan_steps`` in C++).
 MAX_PLAN_STEPS = _core.MAX_PLAN_STEPS
-
-#: The manipulator keys of format version 1 ("<table>.<key>"), in the order they are written:
-#: the C++ reader's list, so that the two readers cannot disagree.
-MANIPULATOR_KEYS = tuple(_core.plan_manipulator_keys())
-_UNITS = "counts counts/s counts/s^2 s mm rad"
-_COMMENT = (
-    "# serpentine motion plan. Header lines are `key = value`; manipulator.* is the manipulator",
-    "# description (its TOML keys, file units mm and degrees). One line per step after `columns`:",
-    "# step, duration_s, then per axis (3N cables section-major, then the feed) the absolute",
-    "# target, profile velocity and profile acceleration (= deceleration), then the arrangement",
-    "# (base_mm, alpha_j and theta_j rad). Step 0 is the start and moves nothing; step s moves",
-    "# every axis from its step s-1 target, rest to rest, all axes ending together after",
-    "# duration_s. An axis that does not move has velocity 0 and acceleration 0.",
-)
 
 
 class PlanFileError(SerpentineError):
@@ -315,7 +301,11 @@ def plan_motion(m: Manipulator, arrangements, *, end_tolerance: float = 1e-3) ->
     reading the file gives the same numbers.
     """
     tolerance = _tolerance(end_tolerance)
-    m_file, entries = _as_written(m)
+    if not isinstance(m, Manipulator):
+        raise TypeError(f"manipulator: expected a serpentine.Manipulator, got {type(m).__name__}")
+    model, entries, _ = _core.plan_manipulator(m.model, tolerance)
+    m_file = _of(model, None)
+    entries = tuple(entries)
     angles, base = _arrangements(m_file, arrangements)
     for s in range(angles.shape[0]):
         v = _core.check_limits(m_file.model, angles[s])
@@ -357,33 +347,19 @@ def write_plan(path, manipulator: Manipulator, arrangements, *, end_tolerance: f
 
 
 def format_plan(plan: Plan) -> str:
-    """The text of a plan file, format version 1 (byte for byte what the C++ writer writes)."""
-    m = plan.manipulator
-    lines = [f"{FORMAT} {VERSION}", *_COMMENT]
-    lines += [f"manipulator.{key} = {value}" for key, value in plan.manipulator_entries]
-    lines.append(f"axes = {m.axes}")
-    lines.append(_row("node_ids", m.node_ids))
-    lines.append(f"units = {_UNITS}")
+    """The text of a plan file, format version 1 (the C++ writer, ``plan_writer.hpp``)."""
     lim = plan.limits
-    for key, values in (
-        ("min_position", lim.min_position),
-        ("max_position", lim.max_position),
-        ("max_velocity", lim.max_velocity),
-        ("max_acceleration", lim.max_acceleration),
-    ):
-        lines.append(_row(key, values))
-    lines.append(f"end_tolerance_s = {lim.end_tolerance:.6f}")
-    lines.append(f"steps = {plan.steps}")
-    lines.append("columns = " + " ".join(_column_names(m.sections)))
-    angles = plan.angles.reshape(plan.steps, -1)
-    for s in range(plan.steps):
-        words = [str(s), f"{plan.duration[s]:.6f}"]
-        for block in (plan.target, plan.velocity, plan.acceleration):
-            words += [str(int(v)) for v in block[s]]
-        words.append(f"{plan.base[s]:.17g}")
-        words += [f"{x:.17g}" for x in angles[s]]
-        lines.append(" ".join(words))
-    return "\n".join(lines) + "\n"
+    return _core.format_plan(
+        plan.manipulator.model,
+        list(plan.manipulator_entries),
+        *lim._core_args(),
+        plan.duration,
+        plan.target,
+        plan.velocity,
+        plan.acceleration,
+        plan.base,
+        plan.angles.reshape(plan.steps, -1),
+    )
 
 
 # -- reading --------------------------------------------------------------------------------------
@@ -427,7 +403,7 @@ def _read(data: bytes, source: str, expected: Manipulator | None, verify: bool) 
     if error is not None:
         raise PlanFileError(source, *error)
     entries = tuple((str(key), str(value)) for key, value in plan["manipulator_entries"])
-    m = _manipulator_of(entries, data, source)
+    m = _of(plan["model"], None)
     limits = plan["limits"]
     steps = len(plan["duration"])
     return Plan(
@@ -447,42 +423,7 @@ def _read(data: bytes, source: str, expected: Manipulator | None, verify: bool) 
     )
 
 
-def _manipulator_of(entries: tuple, data: bytes, source: str) -> Manipulator:
-    """The Python description of the manipulator lines the C++ reader accepted (it checked them by
-    the same rules; the encoder settings, which the C++ plan does not keep, come from here)."""
-    tables: dict[str, dict] = {}
-    for key, value in entries:
-        table, _, name = key.partition(".")
-        tables.setdefault(table, {})[name] = _core.plan_manipulator_value(
-            value.encode("utf-8", errors="surrogateescape")
-        )
-    try:
-        return Manipulator.from_dict(tables, source=source)
-    except ManipulatorError as exc:  # the two faces disagree: name the line all the same
-        field = exc.field.removeprefix(f"{source}: ")
-        key = "manipulator." + field.replace("[", "").replace("] ", ".").split("[")[0]
-        line = next(
-            (i for i, text in enumerate(data.split(b"\n"), 1) if text.strip().startswith(key.encode())), 0
-        )
-        raise PlanFileError(source, line, key, f"{exc.value!r}: expected {exc.allowed}") from None
-
-
 # -- small helpers --------------------------------------------------------------------------------
-
-
-def _column_names(sections: int) -> list[str]:
-    axes = 3 * sections + 1
-    names = ["step", "duration_s"]
-    for what in ("target", "velocity", "acceleration"):
-        names += [f"{what}[{a}]" for a in range(axes)]
-    names.append("base_mm")
-    for j in range(1, sections + 1):
-        names += [f"alpha_{j}", f"theta_{j}"]
-    return names
-
-
-def _row(key: str, values) -> str:
-    return f"{key} = " + " ".join(str(int(v)) for v in values)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -498,23 +439,6 @@ def _tolerance(end_tolerance) -> float:
     if not (math.isfinite(value) and 0 < value <= MAX_END_TOLERANCE_S):
         raise ValueError(f"end_tolerance = {end_tolerance!r}: expected a finite time >= 1e-6 s and <= 0.1 s")
     return value
-
-
-def _as_written(m: Manipulator) -> tuple[Manipulator, tuple]:
-    """The manipulator as the plan file describes it, and its lines ("<table>.<key>", value)."""
-    if not isinstance(m, Manipulator):
-        raise TypeError(f"manipulator: expected a serpentine.Manipulator, got {type(m).__name__}")
-    data = m.to_dict()
-    entries = []
-    for section, table in data.items():
-        for key, value in table.items():
-            name = f"{section}.{key}"
-            if name not in MANIPULATOR_KEYS:
-                raise ValueError(
-                    f"manipulator key [{section}] {key} is not part of plan format version {VERSION}"
-                )
-            entries.append((name, _toml_value(value)))
-    return Manipulator.from_dict(data), tuple(entries)
 
 
 def _arrangements(m: Manipulator, arrangements) -> tuple[np.ndarray, np.ndarray]:

@@ -28,6 +28,26 @@ inline constexpr int largest_node_id = 127;
 /// The most encoder counts per motor revolution: CiA 402 gives the position encoder resolution
 /// (0x608F) as UNSIGNED32.
 inline constexpr double max_counts_per_rev = 4294967295.0;
+/// Counts per revolution of a joint encoder (AS5048A: 14 bits).
+inline constexpr int encoder_counts = 16384;
+
+/// The profile limits of the drives, in mm: every cable axis shares one pair, the feed has its own.
+struct DriveSpeeds {
+  double cable_max_velocity = 20.0;       ///< mm/s
+  double cable_max_acceleration = 100.0;  ///< mm/s^2
+  double feed_max_velocity = 50.0;        ///< mm/s
+  double feed_max_acceleration = 200.0;   ///< mm/s^2
+};
+
+/// The daisy chain of joint encoders (AS5048A over SPI). Device d (0 = nearest the master's
+/// MOSI) measures axis `axis[d]` (0 yaw, 1 pitch) of joint `joint[d]` (1..N).
+struct EncoderChain {
+  Eigen::VectorXi joint;         ///< 1..N per device (size 2N)
+  Eigen::VectorXi axis;          ///< 0 yaw, 1 pitch per device
+  Eigen::VectorXi zero;          ///< raw reading 0..16383 of each device at zero angle
+  double period = 0.05;          ///< sampling period, s
+  double spi_frequency = 1.0e6;  ///< SPI clock, Hz
+};
 
 struct Manipulator {
   Eigen::VectorXd lengths;  ///< L_j of every section, mm (size N)
@@ -48,6 +68,9 @@ struct Manipulator {
   double counts_per_rev = 10000.0;  ///< encoder counts per motor revolution
   Eigen::VectorXi axis_direction;   ///< +1/-1 per axis: 3N cables (section-major), then the feed
   Eigen::VectorXi node_id;          ///< CANopen node id per axis, same order
+
+  DriveSpeeds speeds;     ///< profile limits of the drives, mm/s and mm/s^2
+  EncoderChain encoders;  ///< the joint encoders
 
   int sections() const { return static_cast<int>(lengths.size()); }
   int axes() const { return cables_per_section * sections() + 1; }
@@ -73,6 +96,10 @@ struct Manipulator {
     m.axis_direction = Eigen::VectorXi::Ones(m.axes());
     m.node_id.resize(m.axes());
     for (int a = 0; a < m.axes(); ++a) m.node_id[a] = a + 1;  // section k, cable i -> 3(k-1)+i+1
+    m.encoders.joint.resize(2 * sections);
+    m.encoders.axis.resize(2 * sections);
+    for (int d = 0; d < 2 * sections; ++d) m.encoders.joint[d] = d / 2 + 1, m.encoders.axis[d] = d % 2;
+    m.encoders.zero = Eigen::VectorXi::Zero(2 * sections);
     return m;
   }
 
@@ -192,6 +219,37 @@ inline std::string validation_error(const Manipulator& m) {
     }
     user[static_cast<std::size_t>(id)] = a;
   }
+  const DriveSpeeds& v = m.speeds;
+  if (!positive("cable_max_velocity", v.cable_max_velocity) ||
+      !positive("cable_max_acceleration", v.cable_max_acceleration) ||
+      !positive("feed_max_velocity", v.feed_max_velocity) ||
+      !positive("feed_max_acceleration", v.feed_max_acceleration))
+    return out.str();
+  const EncoderChain& e = m.encoders;
+  if (e.joint.size() != 2 * n || e.axis.size() != 2 * n || e.zero.size() != 2 * n)
+    return "encoders: expected " + std::to_string(2 * n) + " devices (two per joint), got " +
+           std::to_string(e.joint.size());
+  std::vector<char> measured(static_cast<std::size_t>(2 * n), 0);  // per joint axis: linear
+  for (int d = 0; d < 2 * n; ++d) {
+    if (e.joint[d] < 1 || e.joint[d] > n || (e.axis[d] != 0 && e.axis[d] != 1)) {
+      out << "encoders[" << d << "]: joint " << e.joint[d] << " axis " << e.axis[d]
+          << ": expected joint 1 .. " << n << ", axis 0 (yaw) or 1 (pitch)";
+      return out.str();
+    }
+    char& taken = measured[static_cast<std::size_t>(2 * (e.joint[d] - 1) + e.axis[d])];
+    if (taken) {
+      out << "encoders[" << d << "]: joint " << e.joint[d] << (e.axis[d] == 0 ? " yaw" : " pitch")
+          << " is measured by another device: expected every joint axis measured once";
+      return out.str();
+    }
+    taken = 1;
+    if (e.zero[d] < 0 || e.zero[d] >= encoder_counts) {
+      out << "encoders.zero[" << d << "] = " << e.zero[d] << ": expected 0 .. " << encoder_counts - 1;
+      return out.str();
+    }
+  }
+  if (!positive("encoders.period", e.period) || !positive("encoders.spi_frequency", e.spi_frequency))
+    return out.str();
   return {};
 }
 

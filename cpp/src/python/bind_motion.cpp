@@ -69,29 +69,8 @@ py::dict plan_dict(const Plan& plan) {
   out["acceleration"] = plan.acceleration;
   out["base"] = plan.base;
   out["angles"] = plan.angles;
+  out["model"] = plan.manipulator;
   return out;
-}
-
-// A manipulator value of a plan file as a Python object (strings decoded with surrogateescape,
-// so that any bytes the reader accepted come through).
-py::object value_object(const detail::plan_text::Value& v) {
-  using Value = detail::plan_text::Value;
-  switch (v.kind) {
-    case Value::integer:
-      return py::int_(v.whole);
-    case Value::real:
-      return py::float_(v.number);
-    case Value::boolean:
-      return py::bool_(v.whole != 0);
-    case Value::string:
-      return py::reinterpret_steal<py::object>(
-          PyUnicode_DecodeUTF8(v.text.data(), static_cast<py::ssize_t>(v.text.size()), "surrogateescape"));
-    case Value::array:
-      break;
-  }
-  py::list items;
-  for (const Value& item : v.items) items.append(value_object(item));
-  return std::move(items);
 }
 
 }  // namespace
@@ -106,8 +85,9 @@ void bind_motion(py::module_& m) {
   m.def(
       "plan_manipulator_keys",
       [] {
-        return std::vector<std::string>(std::begin(detail::plan_text::manipulator_keys),
-                                        std::end(detail::plan_text::manipulator_keys));
+        std::vector<std::string> keys;
+        for (const DescriptionKey& k : description_keys) keys.push_back(std::string(k.table) + "." + k.key);
+        return keys;
       },
       "The manipulator keys of the plan format (\"<table>.<key>\"), in the order they are written.");
   m.def(
@@ -298,17 +278,51 @@ void bind_motion(py::module_& m) {
       "The C++ plan reader: (None, plan dict) or ((line, field, message), None).");
 
   m.def(
-      "plan_manipulator_value",
-      [](const py::bytes& text) {
-        const std::string s = text;
-        detail::plan_text::Value value;
-        std::string why;
-        if (!detail::plan_text::ValueParser(s).parse(value, why)) throw py::value_error(why);
-        return value_object(value);
+      "plan_manipulator",
+      [](const Manipulator& arm, double end_tolerance) {
+        Plan plan;
+        const PlanError error = set_plan_manipulator(arm, end_tolerance, plan);
+        if (!error.ok()) throw py::value_error(error.field + ": " + error.message);
+        py::list entries;
+        for (const auto& [key, value] : plan.manipulator_entries) entries.append(py::make_tuple(key, value));
+        return py::make_tuple(plan.manipulator, entries, limits_dict(plan.limits));
       },
-      py::arg("text"),
-      "A manipulator value of a plan file (the reader's TOML subset) as int, float, bool, str or list;\n"
-      "raises ValueError saying why it is none.");
+      py::arg("arm"), py::arg("end_tolerance"),
+      "The arm as a plan file describes it: (model, [(\"<table>.<key>\", value text)], drive limits dict).");
+
+  m.def(
+      "format_plan",
+      [](const Manipulator& model, const std::vector<std::pair<std::string, std::string>>& entries,
+         const IntArray& max_velocity, const IntArray& max_acceleration, const IntArray& min_position,
+         const IntArray& max_position, double end_tolerance, const Eigen::VectorXd& duration,
+         const CountMatrix& target, const CountMatrix& velocity, const CountMatrix& acceleration,
+         const Eigen::VectorXd& base, const StepAngles& angles) {
+        Plan plan;
+        plan.manipulator = model;
+        plan.manipulator_entries = entries;
+        plan.limits =
+            limits_from(model, max_velocity, max_acceleration, min_position, max_position, end_tolerance);
+        const Eigen::Index steps = duration.size(), axes = model.axes();
+        for (const CountMatrix* block : {&target, &velocity, &acceleration})
+          if (block->rows() != steps || block->cols() != axes)
+            throw py::value_error("set-points: expected " + std::to_string(steps) + " x " +
+                                  std::to_string(axes));
+        if (base.size() != steps || angles.rows() != steps || angles.cols() != 2 * model.sections())
+          throw py::value_error("arrangements: expected one per step");
+        plan.duration = duration;
+        plan.target = target;
+        plan.velocity = velocity;
+        plan.acceleration = acceleration;
+        plan.base = base;
+        plan.angles = angles;
+        std::ostringstream out;
+        write_plan(out, plan);
+        return out.str();
+      },
+      py::arg("model"), py::arg("entries"), py::arg("max_velocity"), py::arg("max_acceleration"),
+      py::arg("min_position"), py::arg("max_position"), py::arg("end_tolerance"), py::arg("duration"),
+      py::arg("target"), py::arg("velocity"), py::arg("acceleration"), py::arg("base"), py::arg("angles"),
+      "The text of a plan file (the C++ writer): the manipulator lines as given, then the limits and steps.");
 
   m.def(
       "rewrite_plan_text",

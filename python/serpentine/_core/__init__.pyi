@@ -2,12 +2,13 @@
 The compiled C++ core of serpentine. Use the Python package, not this module.
 """
 from __future__ import annotations
+import collections.abc
 import numpy
 import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian', 'trapezoid_position']
+__all__: list[str] = ['ENCODER_COUNTS', 'FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'build_model', 'build_model_file', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'description_keys', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'format_plan', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'model_entries', 'model_toml', 'plan_manipulator', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_model_file', 'read_model_toml', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian', 'trapezoid_position']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -16,10 +17,6 @@ class Model:
     def prototype() -> Model:
         """
         The paper's 6 x 185 mm arm.
-        """
-    def __init__(self, lengths: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], angle_limits: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 2]"], total_bend_limit: typing.SupportsFloat | typing.SupportsIndex, cable_radius: typing.SupportsFloat | typing.SupportsIndex, disc_offset: typing.SupportsFloat | typing.SupportsIndex, cable_phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], rail_stroke: typing.SupportsFloat | typing.SupportsIndex, base_height: typing.SupportsFloat | typing.SupportsIndex, cable_lead: typing.SupportsFloat | typing.SupportsIndex, feed_lead: typing.SupportsFloat | typing.SupportsIndex, counts_per_rev: typing.SupportsFloat | typing.SupportsIndex, axis_direction: typing.Annotated[numpy.typing.ArrayLike, numpy.int32, "[m, 1]"], node_id: typing.Annotated[numpy.typing.ArrayLike, numpy.int32, "[m, 1]"]) -> None:
-        """
-        Build and validate a model; raises ValueError naming the field at fault.
         """
     @property
     def angle_limits(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
@@ -49,6 +46,26 @@ class Model:
     def disc_offset(self) -> float:
         ...
     @property
+    def encoder_axis(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]:
+        """
+        axis (0 yaw, 1 pitch) of every encoder of the chain
+        """
+    @property
+    def encoder_joint(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]:
+        """
+        joint 1..N of every encoder of the chain
+        """
+    @property
+    def encoder_period(self) -> float:
+        """
+        s
+        """
+    @property
+    def encoder_zero(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]:
+        """
+        raw reading of every encoder at zero angle
+        """
+    @property
     def feed_lead(self) -> float:
         ...
     @property
@@ -63,6 +80,16 @@ class Model:
     @property
     def sections(self) -> int:
         ...
+    @property
+    def speeds(self) -> tuple[float, float, float, float]:
+        """
+        (cable_max_velocity, cable_max_acceleration, feed_max_velocity, feed_max_acceleration), mm/s and mm/s^2
+        """
+    @property
+    def spi_frequency(self) -> float:
+        """
+        Hz
+        """
     @property
     def total_bend_limit(self) -> float:
         ...
@@ -287,6 +314,15 @@ def bend_angles(angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64])
     """
     Total bend of every joint (T, N) of angles (T, N, 2).
     """
+def build_model(keywords: dict) -> tuple:
+    """
+    A model from the constructor's keywords (API units; None or absent: the default):
+    (model, None) or (None, (field, value, allowed)).
+    """
+def build_model_file(tables: dict, source: str) -> tuple:
+    """
+    A model from the nested dictionary of a description file (file units), as read_model_file.
+    """
 def cable_angles(model: Model, displacements: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, max_iterations: typing.SupportsInt | typing.SupportsIndex = 100) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], bool, int, float, int]:
     """
     Cable inverse: (N, 3) displacements -> (angles (N, 2), converged, failed section, residual mm, iterations).
@@ -306,6 +342,10 @@ def check_limits(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, 
 def counts_per_mm(model: Model, axis: typing.SupportsInt | typing.SupportsIndex) -> float:
     """
     Signed counts per mm of axis `axis`.
+    """
+def description_keys() -> list:
+    """
+    Every key of the description, in file order: (keyword, table, key, file-to-API factor, comment).
     """
 def drive_limits(model: Model, cable_max_velocity: typing.SupportsFloat | typing.SupportsIndex, cable_max_acceleration: typing.SupportsFloat | typing.SupportsIndex, feed_max_velocity: typing.SupportsFloat | typing.SupportsIndex, feed_max_acceleration: typing.SupportsFloat | typing.SupportsIndex, end_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> dict:
     """
@@ -327,6 +367,10 @@ def find_profile_ending_within(distance: typing.SupportsInt | typing.SupportsInd
     An integer (velocity, acceleration) within the limits whose move ends within [earliest, latest] s,
     or None when the integer units allow none (an exhaustive search).
     """
+def format_plan(model: Model, entries: collections.abc.Sequence[tuple[str, str]], max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], min_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end_tolerance: typing.SupportsFloat | typing.SupportsIndex, duration: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], target: typing.Annotated[numpy.typing.ArrayLike, numpy.int64, "[m, n]"], velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64, "[m, n]"], acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64, "[m, n]"], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> str:
+    """
+    The text of a plan file (the C++ writer): the manipulator lines as given, then the limits and steps.
+    """
 def forward_frames(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """
     Section frames R_0..R_N (T, N+1, 3, 3) in the base frame.
@@ -347,14 +391,21 @@ def leg_steps(distance: typing.SupportsFloat | typing.SupportsIndex, step: typin
     """
     Steps a follow leg of `distance` mm takes at `step` mm: ceil(distance / step) within leg_step_slack, 0 below min_step.
     """
+def model_entries(model: ...) -> list:
+    """
+    ("<table>.<key>", TOML value text) of every key as the file writes it.
+    """
+def model_toml(model: ...) -> str:
+    """
+    The commented description file of the model (what `serpentine init` writes).
+    """
+def plan_manipulator(arm: Model, end_tolerance: typing.SupportsFloat | typing.SupportsIndex) -> tuple[Model, list, dict]:
+    """
+    The arm as a plan file describes it: (model, [("<table>.<key>", value text)], drive limits dict).
+    """
 def plan_manipulator_keys() -> list[str]:
     """
     The manipulator keys of the plan format ("<table>.<key>"), in the order they are written.
-    """
-def plan_manipulator_value(text: bytes) -> typing.Any:
-    """
-    A manipulator value of a plan file (the reader's TOML subset) as int, float, bool, str or list;
-    raises ValueError saying why it is none.
     """
 def plan_steps(model: Model, max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], min_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end_tolerance: typing.SupportsFloat | typing.SupportsIndex, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> dict:
     """
@@ -371,6 +422,14 @@ def profile_durations(distance: typing.Annotated[numpy.typing.ArrayLike, numpy.i
 def reach_excess(model: Model, target: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> float:
     """
     How far `target` lies beyond the reach of the rail and the arm, mm (<= 0 within it).
+    """
+def read_model_file(path: str) -> tuple:
+    """
+    A model from a description file: (model, None) or (None, (field, value, allowed)).
+    """
+def read_model_toml(text: str, source: str) -> tuple:
+    """
+    A model from a description file's text, as read_model_file.
     """
 def read_plan_text(text: str, verify_arrangements: bool = True, expected: Model = None) -> tuple:
     """
@@ -395,6 +454,7 @@ def trapezoid_position(distance: typing.Annotated[numpy.typing.ArrayLike, numpy.
     distance counts with the given profile velocity and acceleration (numpy broadcasting; 0 before the
     start or for a profile that cannot move, distance once it is over).
     """
+ENCODER_COUNTS: int = 16384
 LARGEST_NODE_ID: int = 127
 MAX_COUNTS_PER_REV: int = 4294967295
 MAX_PLAN_STEPS: int = 1000000
