@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import serpentine as sp
+from serpentine import _core
 
 
 def test_prototype_is_the_papers_arm(prototype):
@@ -161,3 +162,35 @@ def test_thousand_sections_work():
     m = sp.Manipulator(sections=1000, length=10.0)
     q = np.zeros((1000, 2))
     assert sp.forward_kinematics(m, q)[-1, 1] == pytest.approx(10000.0)
+
+
+def test_the_description_is_the_cpp_model_drives_and_encoders_included(tmp_path):
+    # one set of rules: the C++ model holds every key, and the C++ loader reads the file itself
+    m = sp.Manipulator(
+        sections=2,
+        cable_max_velocity=30.0,
+        feed_max_acceleration=250.5,
+        encoder_order=[(2, "pitch"), (2, "yaw"), (1, "pitch"), (1, "yaw")],
+        encoder_zero=[1, 2, 3, 4],
+        encoder_period=0.01,
+        spi_frequency=2e6,
+    )
+    assert m.model.speeds == (30.0, 100.0, 50.0, 250.5)
+    assert list(m.model.encoder_joint) == [2, 2, 1, 1] and list(m.model.encoder_axis) == [1, 0, 1, 0]
+    assert list(m.model.encoder_zero) == [1, 2, 3, 4] and m.model.encoder_period == 0.01
+    path = tmp_path / "arm.toml"
+    m.to_toml(path)
+    model, error = _core.read_model_file(str(path))
+    assert error is None and model.speeds == m.model.speeds and model.spi_frequency == 2e6
+    assert _core.model_toml(model) == path.read_text()
+
+
+def test_a_plan_carries_the_whole_description(tmp_path):
+    from serpentine import plan as P
+
+    m = sp.Manipulator(encoder_zero=list(range(12)), encoder_period=0.02, feed_max_velocity=40.0)
+    path = tmp_path / "p.plan"
+    P.write_plan(path, m, (np.zeros((1, 6, 2)), np.zeros(1)))
+    back = P.read_plan(path).manipulator
+    assert back == m and list(back.model.encoder_zero) == list(range(12))
+    assert back.model.speeds[2] == 40.0
