@@ -11,8 +11,9 @@ The plan file (format ``serpentine-plan``, version 1)
 =====================================================
 
 A text file (UTF-8, ``\\n`` line ends; a ``\\r`` before it is ignored) written by
-:func:`write_plan` and by the C++ ``write_plan`` to the same bytes, and read by the C++
-``read_plan``, which :func:`read_plan` calls (one reader, one set of checks). Blank lines and
+:func:`write_plan` through the C++ ``write_plan`` (``plan_writer.hpp``) and read by the C++
+``read_plan`` (``plan_reader.hpp``), which :func:`read_plan` calls (one writer, one reader, one
+set of checks; the manipulator lines by the description's own rules). Blank lines and
 lines starting with ``#`` (after spaces) are ignored anywhere; line numbers count every physical
 line. Fields are separated by spaces or tabs. Line by line::
 

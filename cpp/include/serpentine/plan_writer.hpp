@@ -10,8 +10,8 @@
 
 namespace serpentine {
 
-/// Writes `plan` in format version 1: the exact bytes the Python writer produces for the same
-/// plan (so a plan read and written again is unchanged).
+/// Writes `plan` in format version 1 (serpentine.plan writes through it too), so that a plan read
+/// and written again is unchanged.
 inline void write_plan(std::ostream& out, const Plan& plan) {
   namespace text = detail::plan_text;
   const Manipulator& m = plan.manipulator;
