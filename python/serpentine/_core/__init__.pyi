@@ -8,7 +8,7 @@ import numpy.typing
 import typing
 from . import encoders
 from . import canopen
-__all__: list[str] = ['ENCODER_COUNTS', 'FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'build_model', 'build_model_file', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'description_keys', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'format_plan', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'model_entries', 'model_toml', 'plan_manipulator', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'reach_excess', 'read_model_file', 'read_model_toml', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian', 'trapezoid_position']
+__all__: list[str] = ['ENCODER_COUNTS', 'FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'SetpointStream', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'build_model', 'build_model_file', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'description_keys', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'format_plan', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'model_entries', 'model_toml', 'plan_manipulator', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'reach_excess', 'read_model_file', 'read_model_toml', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'time_parametrise', 'tip_jacobian', 'trapezoid_position']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -297,6 +297,44 @@ class Planner:
     @property
     def tip_direction(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         ...
+class SetpointStream:
+    """
+    A set-point stream extended waypoint by waypoint (setpoint_stream.hpp).
+    """
+    def __init__(self, max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], period: typing.SupportsFloat | typing.SupportsIndex = 0.001, capacity: typing.SupportsInt | typing.SupportsIndex = 64, grid: typing.SupportsInt | typing.SupportsIndex = 16, margin: typing.SupportsFloat | typing.SupportsIndex = 0.97) -> None:
+        ...
+    def end(self) -> None:
+        ...
+    def halt(self) -> None:
+        ...
+    def next(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        """
+        Advances one period: (set-points counts, velocities counts/s).
+        """
+    def push(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> str:
+        """
+        Adds a waypoint; returns 'ok' or why not ('waypoint equals the last one', 'stream full: ...').
+        """
+    def resume(self) -> None:
+        ...
+    @property
+    def halted(self) -> bool:
+        ...
+    @property
+    def idle(self) -> bool:
+        ...
+    @property
+    def moving(self) -> bool:
+        ...
+    @property
+    def pending(self) -> int:
+        ...
+    @property
+    def rest_time(self) -> float:
+        ...
+    @property
+    def time(self) -> float:
+        ...
 def arrangement_targets(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.int64]:
     """
     Absolute targets (T, A) in counts of arrangements: angles (T, N, 2), base (T,) mm.
@@ -443,6 +481,12 @@ def rewrite_plan_text(text: str, replan: bool = False) -> str:
 def software_position_limits(model: Model) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"]]:
     """
     Software position limits 0x607D (counts) of every axis from the joint limits: (min (A,), max (A,)).
+    """
+def time_parametrise(setpoints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], period: typing.SupportsFloat | typing.SupportsIndex = 0.001, grid: typing.SupportsInt | typing.SupportsIndex = 16, margin: typing.SupportsFloat | typing.SupportsIndex = 0.97) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, int]:
+    """
+    The continuous trajectory through `setpoints` (K, A) counts within every axis' limits
+    (counts/s, counts/s^2), sampled every `period` s: (positions (T, A), velocities (T, A),
+    duration s, stops mid-path). See trajectory.hpp.
     """
 def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, n]"]:
     """
