@@ -10,7 +10,7 @@ jobs=${SERPENTINE_JOBS:-2}
 
 step() { printf '\n== %s\n' "$*"; }
 
-step "system packages (Eigen, GoogleTest, SQLite, OpenSSL, CLI11, clang-format, Chromium)"
+step "system packages (Eigen, GoogleTest, SQLite, OpenSSL, toml++, CLI11, nlohmann/json, clang-format, Chromium)"
 need=()
 [ -f /usr/include/eigen3/Eigen/Core ] || need+=(libeigen3-dev)
 [ -f /usr/include/gtest/gtest.h ] || need+=(libgtest-dev)
@@ -18,6 +18,7 @@ need=()
 [ -f /usr/include/openssl/evp.h ] || need+=(libssl-dev)  # the history's SHA-256 of the plan (libcrypto)
 [ -f /usr/include/CLI/CLI.hpp ] || need+=(libcli11-dev)  # the argv of serpentine-can and serpentine-can-sim
 [ -f /usr/include/nlohmann/json.hpp ] || need+=(nlohmann-json3-dev)  # the teleop input log
+[ -f /usr/include/toml++/toml.h ] || need+=(libtomlplusplus-dev)  # manipulator description files
 command -v clang-format >/dev/null || need+=(clang-format)
 command -v cmake >/dev/null || need+=(cmake)
 command -v chromium >/dev/null || need+=(chromium)  # headless, for the browser test of serpentine view
