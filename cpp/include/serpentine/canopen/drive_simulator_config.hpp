@@ -36,6 +36,9 @@ struct DriveConfig {
   std::int64_t mode_switch_ns = 0;             ///< 0x6061 follows 0x6060 this much later
   /// Objects this drive lacks (abort 0x06020000), e.g. 0x607F and 0x605A; 0 = unused slot.
   std::array<std::uint16_t, 8> absent_objects{};
+  /// 0x1018:1..4 vendor-ID, product code, revision, serial (0: the node id). Vendor 0 is
+  /// unassigned in CiA's list: nobody's drive.
+  std::array<std::uint32_t, 4> identity{0x00000000, 0x53494D01, 0x00010000, 0};
 };
 
 /// What became of a frame offered to `receive`.

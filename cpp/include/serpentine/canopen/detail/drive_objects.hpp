@@ -27,6 +27,9 @@ inline constexpr ObjectEntry drive_objects[] = {
     {0x1016, 1, 4, Access::read_write},  // consumer heartbeat time 1..4: node << 16 | ms
     {0x1016, 2, 4, Access::read_write}, {0x1016, 3, 4, Access::read_write},
     {0x1016, 4, 4, Access::read_write}, {0x1017, 0, 2, Access::read_write},  // producer heartbeat time, ms
+    {0x1018, 0, 1, Access::read_only},                                       // identity: number of entries
+    {0x1018, 1, 4, Access::read_only},  {0x1018, 2, 4, Access::read_only},   // vendor-ID, product code
+    {0x1018, 3, 4, Access::read_only},  {0x1018, 4, 4, Access::read_only},   // revision, serial number
     {0x603F, 0, 2, Access::read_only},                                       // error code (the last fault's)
     {0x6040, 0, 2, Access::read_write},                                      // controlword
     {0x6041, 0, 2, Access::read_only},                                       // statusword

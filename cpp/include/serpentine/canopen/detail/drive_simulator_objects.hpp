@@ -152,6 +152,9 @@ inline std::uint32_t DriveSimulator::read_object(std::uint16_t index, std::uint8
       return sub == 0 ? static_cast<std::uint32_t>(consumer_count()) : consumers_[sub - 1].entry;
     case 0x1017:
       return heartbeat_ms_;
+    case 0x1018:
+      if (sub == 0) return 4;
+      return sub == 4 && config_.identity[3] == 0 ? config_.node_id : config_.identity[sub - 1];
     case 0x603F:
       return error_code_;
     case 0x6040:
