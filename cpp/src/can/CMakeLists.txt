@@ -15,7 +15,7 @@ else()
   set(sqlite_target SQLite::SQLite3)
 endif()
 
-add_library(serpentine_can_core STATIC bus.cpp history.cpp runner.cpp cli.cpp)
+add_library(serpentine_can_core STATIC bus.cpp history.cpp runner.cpp cli.cpp probe_cli.cpp)
 target_include_directories(serpentine_can_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(serpentine_can_core PUBLIC serpentine::serpentine ${sqlite_target} Threads::Threads)
 target_compile_options(serpentine_can_core PRIVATE -Wall -Wextra -Werror=return-type)

@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 
+#include "probe_cli.hpp"
 #include "serpentine/canopen/drive_network.hpp"
 #include "serpentine/canopen/object_dictionary.hpp"
 #include "sha256.hpp"
@@ -32,6 +33,7 @@ constexpr const char* usage_text = R"(usage:
                  [--steps N] [--cycle-us US] [--sync-ms MS] [--eds NODE=FILE ...]
   serpentine-can retract --history FILE (--bus BUS | --dry-run OUT.log) [--rt] [--cycle-us US] [--sync-ms MS]
   serpentine-can check PLAN
+  serpentine-can probe --bus BUS [--plan PLAN | --nodes LIST]   (what is on the bus: probe --help)
 
 Runs a serpentine motion plan (serpentine-plan 1) on the CiA 402 drives of the arm, in profile
 position mode, recording every completed step in an SQLite history that `retract` replays
@@ -64,6 +66,7 @@ backwards to the start.
 
 exit codes:
   0 done    1 invalid plan, history or setup    2 usage    3 bus unavailable
+  4 probe: a drive of the plan or list is absent or unfit
   10 heartbeat missing   11 EMCY   12 drive fault   13 following error   14 SDO abort
   15 SDO timeout   16 bus error (bus-off, error passive, closed)   17 TX queue full
   18 unexpected boot-up / NMT state   19 step overrun   20 bring-up failed   21 set-point refused
@@ -673,6 +676,7 @@ bool RetractEnvelope::accept(const Controller& controller) noexcept {
 
 int serpentine_can_main(int argc, char** argv) {
   ignore_sigpipe();
+  if (argc >= 2 && std::string(argv[1]) == "probe") return probe_main(argc, argv);
   Options o;
   if (const int code = parse(argc, argv, o); code >= 0) return code;
   try {

@@ -457,6 +457,54 @@ class Prober {
 };
 
 // ---------------------------------------------------------------------------------------------
+// Node lists.
+
+namespace detail {
+inline bool parse_node_id(const std::string& text, long lo, long hi, long& out) {
+  if (text.empty() || text.size() > 3) return false;
+  long v = 0;
+  for (const char c : text) {
+    if (c < '0' || c > '9') return false;
+    v = v * 10 + (c - '0');
+  }
+  if (v < lo || v > hi) return false;
+  out = v;
+  return true;
+}
+}  // namespace detail
+
+/// "1-19,25" -> 1, 2, ..., 19, 25 (what --nodes takes). False with `error` naming the item for
+/// anything else: ids outside 1..127, an empty item, a range backwards, a node twice.
+inline bool parse_node_list(const std::string& text, std::vector<std::uint8_t>& nodes, std::string& error) {
+  nodes.clear();
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, comma - at);
+    const std::size_t dash = item.find('-');
+    long first = 0, last = 0;
+    const bool ok = dash == std::string::npos
+                        ? detail::parse_node_id(item, 1, 127, first) && (last = first, true)
+                        : detail::parse_node_id(item.substr(0, dash), 1, 127, first) &&
+                              detail::parse_node_id(item.substr(dash + 1), 1, 127, last) && first <= last;
+    if (!ok) {
+      error = "'" + item + "' in '" + text + "': expected a node id 1..127 or a range FIRST-LAST";
+      return false;
+    }
+    for (long n = first; n <= last; ++n) {
+      for (const std::uint8_t seen : nodes)
+        if (seen == n) {
+          error = "node " + std::to_string(n) + " appears twice in '" + text + "'";
+          return false;
+        }
+      nodes.push_back(static_cast<std::uint8_t>(n));
+    }
+    at = comma + 1;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
 // In words: what both command lines print (serpentine-can probe, serpentine drives).
 
 namespace detail {
