@@ -12,6 +12,7 @@ void bind_motion(py::module_& m);
 void bind_planner(py::module_& m);
 void bind_encoders(py::module_& m);
 void bind_canopen(py::module_& m);
+void bind_probe(py::module_& m);  // after bind_canopen: into its canopen submodule
 }  // namespace serpentine::python
 
 PYBIND11_MODULE(_core, m) {
@@ -23,4 +24,5 @@ PYBIND11_MODULE(_core, m) {
   serpentine::python::bind_planner(m);
   serpentine::python::bind_encoders(m);
   serpentine::python::bind_canopen(m);
+  serpentine::python::bind_probe(m);
 }

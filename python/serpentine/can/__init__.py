@@ -22,7 +22,19 @@ Modules: :mod:`~serpentine.can.runner` (PlanRunner, run_plan), :mod:`~serpentine
 """
 
 from .._core import canopen as core
-from .drives import DriveObjects, DriveSetup, PdoLayout, drive_objects, drive_setups, parse_eds_option
+from .drives import (
+    DriveObjects,
+    DriveSetup,
+    NodeProbe,
+    PdoLayout,
+    Prober,
+    ProbeVerdict,
+    drive_objects,
+    drive_setups,
+    parse_eds_option,
+    parse_node_list,
+    probe_drives,
+)
 from .frames import CanFrame, UnsupportedFrame, from_message, open_bus, parse_bus_spec, to_message
 from .history import History, HistoryError, HistoryRow
 from .logs import (
@@ -60,6 +72,11 @@ __all__ = [
     "drive_objects",
     "drive_setups",
     "parse_eds_option",
+    "NodeProbe",
+    "Prober",
+    "ProbeVerdict",
+    "parse_node_list",
+    "probe_drives",
     "core",
     "CanFrame",
     "UnsupportedFrame",

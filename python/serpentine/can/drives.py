@@ -9,20 +9,44 @@ INI reader (:func:`serpentine._core.canopen.parse_eds`), and the tests check tha
 same objects. Without an EDS the bring-up probes the drive by SDO upload.
 
 On the command line an EDS goes with its node: ``--eds 5=drives/epos4.eds`` (repeatable).
+
+What is on a bus, and whether each drive is ready for serpentine, :func:`probe_drives` finds
+out with the C++ prober (``serpentine-can probe``'s): every node asked at once by SDO upload, so
+a scan of 1..127 takes about one SDO timeout::
+
+    prober = scan.probe_drives(scan.open_bus("pcan:PCAN_USBBUS1", bitrate=500000), nodes=range(1, 20))
+    for node in prober.nodes:
+        print(node.describe(prober.sdo_timeout_ns))
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+import time
+from collections.abc import Iterable, Mapping
 
 from .._core import canopen as _co
 
-__all__ = ["DriveObjects", "DriveSetup", "PdoLayout", "drive_objects", "drive_setups", "parse_eds_option"]
+__all__ = [
+    "DriveObjects",
+    "DriveSetup",
+    "PdoLayout",
+    "NodeProbe",
+    "Prober",
+    "ProbeVerdict",
+    "drive_objects",
+    "drive_setups",
+    "parse_eds_option",
+    "parse_node_list",
+    "probe_drives",
+]
 
 DriveObjects = _co.DriveObjects
 DriveSetup = _co.DriveSetup
 PdoLayout = _co.PdoLayout
+NodeProbe = _co.NodeProbe
+Prober = _co.Prober
+ProbeVerdict = _co.ProbeVerdict
 
 
 def drive_objects(path) -> DriveObjects:
@@ -68,3 +92,39 @@ def parse_eds_option(text: str) -> tuple[int, str]:
     if not os.path.isfile(path):
         raise ValueError(f"{path}: no such file")
     return number, path
+
+
+def probe_drives(bus, nodes: Iterable[int] | None = None, *, sdo_timeout_ms: float = 100.0) -> Prober:
+    """Probe ``nodes`` (default 1..127) on the python-can ``bus`` and return the finished
+    :class:`Prober` (``.nodes``: a :class:`NodeProbe` each, ``.describe_scan()``). Runs on the
+    monotonic clock; a frame the bus cannot take now (ENOBUFS) is sent again a millisecond later.
+    Nothing is written to any drive."""
+    import can
+
+    from .frames import UnsupportedFrame, from_message, to_message
+
+    prober = Prober(list(nodes or []), int(sdo_timeout_ms * 1e6))
+    now = time.monotonic_ns()
+    prober.start(now)
+    while not prober.tick(now):
+        while prober.tx_pending():
+            try:
+                bus.send(to_message(prober.tx_front()))
+            except can.CanOperationError:
+                break  # a full TX queue: the rest next time round
+            prober.tx_pop(time.monotonic_ns())
+        message = bus.recv(timeout=0.001)
+        while message is not None:
+            try:
+                prober.receive(from_message(message), time.monotonic_ns())
+            except UnsupportedFrame:
+                pass  # error, remote or 29-bit frames are nobody's SDO answer
+            message = bus.recv(timeout=0)
+        now = time.monotonic_ns()
+    return prober
+
+
+def parse_node_list(text: str) -> list[int]:
+    """``"1-19,25"`` -> [1, ..., 19, 25] (the C++ reader of ``serpentine-can probe --nodes``);
+    ValueError naming the item for anything else."""
+    return _co.parse_node_list(text)

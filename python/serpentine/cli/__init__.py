@@ -45,6 +45,7 @@ COMMANDS = (
     ".init",
     ".encoders",
     ".run",
+    ".drives",
     ".urdf",
     ".demo",
     ".view",
