@@ -70,7 +70,10 @@ def test_every_drive_of_the_plan_is_found_ready(helix):
     nodes = [int(n) for n in plan.node_ids]
     for axis, node in enumerate(nodes):
         assert f"node {node} (axis {axis}): ready for serpentine" in out
-    assert f"vendor 0x00000000, product 0x53494D01, revision 0x00010000, serial 0x{nodes[0]:08X}" in out
+    assert (
+        "  vendor-ID        0x00000000\n  product code     0x53494D01\n  revision         0x00010000\n" in out
+    )
+    assert f"  serial number    0x{nodes[0]:08X}\n" in out
     assert "0x00000001 (PP; profile position yes, cyclic synchronous position no)" in out
     # The simulator's factory map, as shipped: RPDO1 = controlword only, TPDO3 off.
     assert f"RPDO1  0x{0x200 + nodes[0]:08X} yes     255   0x6040:00/16\n" in out

@@ -115,7 +115,8 @@ TEST(Probe, ReadsIdentityModesHeartbeatErrorsAndTheFactoryPdoMaps) {
   const std::string text = co::describe_probe(p);
   for (const char* expected :
        {"node 5: ready for serpentine",
-        "vendor 0x000001A3, product 0x00AB0860, revision 0x00020003, serial 0x12345678",
+        "vendor-ID        0x000001A3\n  product code     0x00AB0860\n  revision         0x00020003\n  serial "
+        "number    0x12345678\n",
         "0x00020192 (CiA 402 drive)",
         "0x00000081 (PP, CSP; profile position yes, cyclic synchronous position yes)",
         "heartbeat        0 ms (off)", "error register   0x00 (none)", "error code       0x0000 (no error)",
@@ -213,7 +214,8 @@ TEST(Probe, AnObjectThatDoesNotAnswerIsReportedAndTheScanGoesOn) {
   ASSERT_NE(p.find(0x1018, 1), nullptr);
   EXPECT_EQ(p.find(0x1018, 1)->result, co::ObjectRead::Result::no_answer);
   EXPECT_EQ(p.verdict(), co::ProbeVerdict::ready);  // identity is reported, not required
-  EXPECT_NE(co::describe_probe(p).find("vendor no answer, product 0x53494D01"), std::string::npos)
+  EXPECT_NE(co::describe_probe(p).find("vendor-ID        no answer\n  product code     0x53494D01\n"),
+            std::string::npos)
       << co::describe_probe(p);
   EXPECT_TRUE(p.find(0x1A03, 0) != nullptr) << "the scan went on to the last PDO";
 }
@@ -277,4 +279,33 @@ TEST(Probe, BadNodeListsAreRefusedWithWords) {
     EXPECT_STREQ(e.what(), "node 3 appears twice");
   }
   EXPECT_THROW(co::Prober(co::ProbeConfig{{1}, 0}), std::invalid_argument);
+}
+
+TEST(Probe, ABusOf127DrivesIsReadInParallel) {
+  auto net = co::DriveNetwork::consecutive(1, 127);
+  co::Prober prober(co::ProbeConfig{});
+  const std::int64_t took = run(prober, net);
+  for (const co::NodeProbe& p : prober.nodes())
+    ASSERT_EQ(p.verdict(), co::ProbeVerdict::ready) << int(p.node);
+  // One request per node per round trip (1 ms here): the same time as one drive takes alone.
+  auto one = co::DriveNetwork::consecutive(1, 1);
+  co::Prober single(co::ProbeConfig{{1}, co::SdoClient::default_timeout_ns});
+  EXPECT_EQ(took, run(single, one));
+  std::printf("scan of 127 drives: %.0f ms simulated, %llu frames sent\n", took * 1e-6,
+              static_cast<unsigned long long>(prober.frames_sent()));
+}
+
+TEST(Probe, NodeListsAreReadWithWords) {
+  std::vector<std::uint8_t> nodes;
+  std::string error;
+  ASSERT_TRUE(co::parse_node_list("1-3,7,10-11", nodes, error)) << error;
+  EXPECT_EQ(nodes, (std::vector<std::uint8_t>{1, 2, 3, 7, 10, 11}));
+  for (const char* bad : {"", "0", "128", "3-1", "1,,2", "a", "1-", "-5", "1-3,2"}) {
+    EXPECT_FALSE(co::parse_node_list(bad, nodes, error)) << bad;
+    EXPECT_FALSE(error.empty());
+  }
+  co::parse_node_list("1-3,2", nodes, error);
+  EXPECT_EQ(error, "node 2 appears twice in '1-3,2'");
+  co::parse_node_list("5,0-3", nodes, error);
+  EXPECT_EQ(error, "'0-3' in '5,0-3': expected a node id 1..127 or a range FIRST-LAST");
 }

@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import serpentine._core
 import typing
-__all__: list[str] = ['BusEvent', 'CONTROLWORD', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'EMCY_CODE', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'MAX_NODE_ID', 'MAX_STANDARD_ID', 'NmtCommand', 'NmtMessage', 'NmtState', 'OBJECT', 'OUTBOX_CAPACITY', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'RPDO1_LENGTH', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'SDO_DEFAULT_TIMEOUT_NS', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TPDO1_LENGTH', 'TxStatus', 'bus_event_is_fatal', 'bus_event_name', 'classify', 'cob_function_name', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'error_register_bits', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
+__all__: list[str] = ['BusEvent', 'CONTROLWORD', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'EMCY_CODE', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'MAX_NODE_ID', 'MAX_STANDARD_ID', 'NmtCommand', 'NmtMessage', 'NmtState', 'NodeProbe', 'OBJECT', 'OUTBOX_CAPACITY', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'ProbeVerdict', 'Prober', 'RPDO1_LENGTH', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'SDO_DEFAULT_TIMEOUT_NS', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TPDO1_LENGTH', 'TxStatus', 'bus_event_is_fatal', 'bus_event_name', 'classify', 'cob_function_name', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'error_register_bits', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'parse_node_list', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
 class PdoLayout:
     """
     Which RPDO / TPDO of a drive the controller uses and how they are sent (pdo_config.hpp).
@@ -2289,6 +2289,151 @@ class Controller:
     @property
     def tx_size(self) -> int:
         ...
+class ProbeVerdict:
+    """
+    What a probe made of a node.
+    
+    Members:
+    
+      absent : no answer to 0x1000 within the SDO timeout
+    
+      ready : a CiA 402 drive with profile position and every object needed
+    
+      unfit : answered, but serpentine cannot run it: see reasons()
+    """
+    __members__: typing.ClassVar[dict[str, ProbeVerdict]]
+    absent: typing.ClassVar[ProbeVerdict]
+    ready: typing.ClassVar[ProbeVerdict]
+    unfit: typing.ClassVar[ProbeVerdict]
+    @typing.overload
+    def __eq__(self, other: ProbeVerdict) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ProbeVerdict) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class NodeProbe:
+    """
+    Everything one node answered to a probe, in the order asked.
+    """
+    def describe(self, sdo_timeout_ns: typing.SupportsInt | typing.SupportsIndex = 100000000) -> str:
+        """
+        The node as a table (what serpentine-can probe prints).
+        """
+    def layout(self) -> tuple[int, int, bool]:
+        """
+        (rpdo, tpdo, fits): the PDO numbers the bring-up would take with the drive's EDS, and whether their maps hold its two objects.
+        """
+    def pdo(self, receive: bool, number: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        RPDO (receive=True) or TPDO `number` as the node has it: {present, cob_id, enabled, transmission, mapping: [(index, sub, bits)]}.
+        """
+    def reads(self) -> list[tuple[int, int, str, int, int]]:
+        """
+        [(index, sub, result, value, abort_code)] in the order asked; result is 'value', 'absent', 'aborted', 'no answer' or 'error'.
+        """
+    def reasons(self) -> list[str]:
+        """
+        Why serpentine cannot run the drive, one line each (empty: it can).
+        """
+    def value(self, index: typing.SupportsInt | typing.SupportsIndex, sub: typing.SupportsInt | typing.SupportsIndex = 0) -> int | None:
+        """
+        The value index:sub answered, or None (absent, aborted, no answer, or not asked).
+        """
+    @property
+    def answered(self) -> bool:
+        """
+        It answered 0x1000 (a value or an abort).
+        """
+    @property
+    def node(self) -> int:
+        ...
+    @property
+    def verdict(self) -> ProbeVerdict:
+        ...
+class Prober:
+    """
+    The sans-IO bus prober: every node asked at once, one SDO upload outstanding per node. start, then receive every frame, tick with the time, and send tx_front / tx_pop while tx_pending; done when tick returns True.
+    """
+    def __init__(self, nodes: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = [], sdo_timeout_ns: typing.SupportsInt | typing.SupportsIndex = 100000000) -> None:
+        """
+        Probe `nodes` (empty: 1..127); a node that does not answer 0x1000 within `sdo_timeout_ns` is absent.
+        """
+    def describe_scan(self) -> str:
+        """
+        One line: nodes, time, ready / unfit / absent.
+        """
+    def node(self, id: typing.SupportsInt | typing.SupportsIndex) -> NodeProbe:
+        ...
+    def receive(self, frame: CanFrame, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        Offer a received frame (anything; only SDO answers of probed nodes are taken).
+        """
+    def start(self, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def tick(self, now_ns: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        """
+        Declare timeouts; True once every node is done.
+        """
+    def tx_front(self) -> CanFrame:
+        """
+        The next frame to send.
+        """
+    def tx_pending(self) -> bool:
+        ...
+    def tx_pop(self, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        The front frame was sent at `now_ns` (its timeout counts from here).
+        """
+    @property
+    def done(self) -> bool:
+        ...
+    @property
+    def finished_ns(self) -> int:
+        """
+        When the last node finished (-1 while running).
+        """
+    @property
+    def frames_sent(self) -> int:
+        ...
+    @property
+    def nodes(self) -> list[NodeProbe]:
+        """
+        A NodeProbe per node asked, in the order asked.
+        """
+    @property
+    def sdo_timeout_ns(self) -> int:
+        ...
+    @property
+    def started_ns(self) -> int:
+        ...
 def bus_event_is_fatal(event: BusEvent) -> bool:
     """
     Whether the event stops the arm.
@@ -2394,6 +2539,10 @@ def parse_candump(line: str) -> ParsedFrame:
 def parse_eds(text: str, source: str = 'EDS') -> DriveObjects:
     """
     The objects of an EDS / DCF text (the C++ reader serpentine-can uses); ValueError naming the line.
+    """
+def parse_node_list(text: str) -> list[int]:
+    """
+    '1-19,25' -> [1, ..., 19, 25]; ValueError naming the item for anything else.
     """
 def phase_name(phase: ControllerPhase) -> str:
     ...

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "serpentine/canopen/bring_up.hpp"
+#include "serpentine/canopen/cia402.hpp"
 #include "serpentine/canopen/emcy.hpp"
 #include "serpentine/canopen/frame.hpp"
 #include "serpentine/canopen/object_dictionary.hpp"
@@ -550,9 +551,8 @@ inline std::string describe_probe(const NodeProbe& p,
   const auto row = [&](const char* name, const std::string& value) {
     s += probe_printf("  %-16s %s\n", name, value.c_str());
   };
-  row("identity", "vendor " + read_text(p.find(0x1018, 1)) + ", product " + read_text(p.find(0x1018, 2)) +
-                      ", revision " + read_text(p.find(0x1018, 3)) + ", serial " +
-                      read_text(p.find(0x1018, 4)));
+  const char* identity[4] = {"vendor-ID", "product code", "revision", "serial number"};
+  for (std::uint8_t sub = 1; sub <= 4; ++sub) row(identity[sub - 1], read_text(p.find(0x1018, sub)));
   std::uint32_t x = 0;
   std::string type = read_text(p.find(0x1000));
   if (p.value(0x1000, 0, x))
