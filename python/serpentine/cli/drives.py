@@ -27,8 +27,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "drives",
         help="scan a CAN bus: identity, modes, PDO maps of each drive and whether it is ready for serpentine",
         description="Ask every node of a python-can bus (1..127, or the nodes of --plan / --nodes) at "
-        "once, by SDO upload, what it is and how it is configured, and say whether serpentine can run "
-        "it. Exit 4 when a node of the plan or list is absent or unfit.",
+        "once, by SDO upload, what it is and how it is configured, and say whether it is ready for "
+        "serpentine. Exit 4 when a node of the plan or list is absent or unfit.",
     )
     p.add_argument(
         "--bus",
