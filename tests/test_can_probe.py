@@ -1,30 +1,19 @@
 """``serpentine-can probe`` end to end: the executable scans the simulated drives of
 serpentine-can-sim over a socketpair(AF_UNIX, SOCK_SEQPACKET) fd, as it would a SocketCAN bus.
 
-The executables come from ``$SERPENTINE_CAN_BIN_DIR`` or the PATH (``pip install .`` puts them
-there); without them the module is skipped.
+The executables are test_serpentine_can's (``$SERPENTINE_CAN_BIN_DIR`` or the PATH); without
+them the module is skipped.
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 import socket
 import subprocess
 
 import pytest
 
+from test_serpentine_can import CAN, SIM  # the executables, found the same way
 
-def _find(name: str) -> str | None:
-    directory = os.environ.get("SERPENTINE_CAN_BIN_DIR")
-    if directory:
-        path = os.path.join(directory, name)
-        return path if os.access(path, os.X_OK) else None
-    return shutil.which(name)
-
-
-CAN = _find("serpentine-can")
-SIM = _find("serpentine-can-sim")
 pytestmark = pytest.mark.skipif(
     not (CAN and SIM), reason="serpentine-can not found (pip install ., or set SERPENTINE_CAN_BIN_DIR)"
 )
