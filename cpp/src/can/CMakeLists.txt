@@ -11,7 +11,7 @@ if(NOT serpentine_history_FOUND OR NOT CLI11_FOUND)
 endif()
 find_package(Threads REQUIRED)
 
-add_library(serpentine_can_core STATIC bus.cpp runner.cpp cli.cpp cli_run.cpp cli_check.cpp)
+add_library(serpentine_can_core STATIC bus.cpp runner.cpp cli.cpp cli_run.cpp cli_check.cpp probe_cli.cpp)
 target_include_directories(serpentine_can_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(serpentine_can_core PUBLIC serpentine_history CLI11::CLI11 Threads::Threads)
 target_compile_options(serpentine_can_core PRIVATE -Wall -Wextra -Werror=return-type)

@@ -1,5 +1,5 @@
 // serpentine-can's command line (CLI11): the subcommands each add themselves (cli_run.cpp: run
-// and retract; cli_check.cpp: check), usage errors exit 2 with one line saying what was wrong.
+// and retract; cli_check.cpp: check; probe_cli.cpp: probe), usage errors exit 2 with one line saying what was wrong.
 
 #include "cli.hpp"
 
@@ -11,6 +11,8 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+
+#include "probe_cli.hpp"
 
 namespace serpentine::can {
 
@@ -26,6 +28,7 @@ constexpr const char* version_text = "serpentine-can 0.1.0";
 constexpr AddCommands commands[] = {
     add_run_commands,
     add_check_command,
+    add_probe_command,
 };
 
 constexpr const char* description =
@@ -35,6 +38,7 @@ backwards to the start.)";
 
 constexpr const char* exit_codes = R"(exit codes:
   0 done    1 invalid plan, history or setup    2 usage    3 bus unavailable
+  4 probe: a drive of the plan or list is absent or unfit
   10 heartbeat missing   11 EMCY   12 drive fault   13 following error   14 SDO abort
   15 SDO timeout   16 bus error (bus-off, error passive, closed)   17 TX queue full
   18 unexpected boot-up / NMT state   19 step overrun   20 bring-up failed   21 set-point refused

@@ -15,6 +15,7 @@ void bind_canopen(py::module_& m);
 void bind_trajectory(py::module_& m);
 void bind_history(py::module_& m);
 void bind_teleop(py::module_& m);
+void bind_probe(py::module_& m);  // after bind_canopen: into its canopen submodule
 }  // namespace serpentine::python
 
 PYBIND11_MODULE(_core, m) {
@@ -29,4 +30,5 @@ PYBIND11_MODULE(_core, m) {
   serpentine::python::bind_trajectory(m);
   serpentine::python::bind_history(m);
   serpentine::python::bind_teleop(m);
+  serpentine::python::bind_probe(m);
 }

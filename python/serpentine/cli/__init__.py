@@ -46,6 +46,7 @@ COMMANDS = (
     ".encoders",
     ".run",
     ".teleop",
+    ".drives",
     ".urdf",
     ".demo",
     ".view",
