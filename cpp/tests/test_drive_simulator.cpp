@@ -216,7 +216,7 @@ struct ProfileCase {
 // Samples the whole profile: continuous position and velocity, bounded speed and acceleration,
 // and exactly on target at the end.
 void check_profile(const ProfileCase& c) {
-  serpentine::canopen::detail::TrapezoidProfile profile;
+  serpentine::TrapezoidProfile profile;
   const std::int64_t start = 7 * s;
   profile.plan_move(start, c.position, c.velocity, c.target, c.v_max, c.accel, c.decel);
   const std::int64_t dt = 100'000;  // 0.1 ms
@@ -241,7 +241,7 @@ void check_profile(const ProfileCase& c) {
 }  // namespace
 
 TEST(TrapezoidProfile, DurationsOfTheClassicShapes) {
-  serpentine::canopen::detail::TrapezoidProfile profile;
+  serpentine::TrapezoidProfile profile;
   profile.plan_move(0, 0, 0, 100'000, 50'000, 100'000, 100'000);  // trapezoid
   EXPECT_EQ(profile.end_ns(), 2500 * ms);
   profile.plan_move(0, 0, 0, 100'000, 50'000, 100'000, 50'000);  // slower braking

@@ -51,12 +51,20 @@
 #include "serpentine/cables.hpp"
 #include "serpentine/drive_scaling.hpp"
 #include "serpentine/manipulator.hpp"
+#include "serpentine/trapezoid.hpp"
 
 namespace serpentine {
 
 /// One integer per axis (3N cables section-major, then the feed): counts, counts/s, counts/s^2.
 using Counts = Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>;
 using CountsRef = Eigen::Ref<const Counts>;
+
+/// One integer per axis and step (rows: steps, columns: axes), counts, counts/s or counts/s^2.
+using CountMatrix = Eigen::Matrix<std::int64_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// The largest end tolerance (s) a plan may give: one control period is ~1 ms; more than this
+/// would blunt the executor's step-overrun detection (its step budget adds the tolerance).
+inline constexpr double max_end_tolerance_s = 0.1;
 
 /// The limits of every drive, in the drive's units; built once with `drive_limits`.
 struct DriveLimits {
@@ -151,18 +159,6 @@ inline BoxOptimum best_in_box(const Vec3& proximal, const Vec3& distal, double a
 }
 
 }  // namespace detail
-
-/// How long a drive takes to move `distance` counts from rest to rest with profile velocity
-/// `velocity` and acceleration = deceleration `acceleration`: d/v + v/a, or 2 sqrt(d/a) when
-/// the move is too short to reach v. 0 for no move; infinity when it could never end.
-inline double profile_duration(std::int64_t distance, std::int64_t velocity,
-                               std::int64_t acceleration) noexcept {
-  const double d = static_cast<double>(distance < 0 ? -distance : distance);
-  if (d == 0) return 0.0;
-  if (velocity <= 0 || acceleration <= 0) return std::numeric_limits<double>::infinity();
-  const double v = static_cast<double>(velocity), a = static_cast<double>(acceleration);
-  return d * a >= v * v ? d / v + v / a : 2.0 * std::sqrt(d / a);
-}
 
 /// An integer profile (1 <= v <= max_velocity, 1 <= a <= max_acceleration) for `distance`
 /// counts that ends within [earliest, latest] s, or false when there is none. Exhaustive: every

@@ -39,15 +39,11 @@ namespace serpentine {
 
 inline constexpr const char* plan_format_name = "serpentine-plan";
 inline constexpr int plan_format_version = 1;
-/// The largest end_tolerance_s a plan file may give: one control period is ~1 ms; more than this
-/// would blunt the executor's step-overrun detection (its step budget adds the tolerance).
-inline constexpr double max_end_tolerance_s = 0.1;
 /// The most steps a plan file may give: a millimetre step over the prototype's 1.5 m rail is
 /// ~1500 steps, a 0.01 mm step 150000. The reader grows its storage with the step lines it has
 /// read, so a short file that claims many steps costs what it holds, not what it claims.
 inline constexpr int max_plan_steps = 1000000;
 
-using CountMatrix = Eigen::Matrix<std::int64_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using StepAngles = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 /// Where a plan file is wrong: its 1-based line, the header key or column at fault, and why.

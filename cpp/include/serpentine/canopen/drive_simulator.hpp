@@ -36,7 +36,7 @@
 // Nothing allocates after construction and nothing throws: the outbox is a fixed array.
 //
 // The configuration and counters: drive_simulator_config.hpp; the object table and the motion
-// profile: detail/drive_objects.hpp, detail/drive_trapezoid.hpp; the parts of the drive are
+// profile: detail/drive_objects.hpp, serpentine/trapezoid.hpp; the parts of the drive are
 // defined in detail/drive_simulator_{nmt,objects,cia402}.hpp, included at the end.
 
 #include <algorithm>
@@ -48,13 +48,13 @@
 
 #include "serpentine/canopen/cia402.hpp"
 #include "serpentine/canopen/detail/drive_objects.hpp"
-#include "serpentine/canopen/detail/drive_trapezoid.hpp"
 #include "serpentine/canopen/drive_pdos.hpp"
 #include "serpentine/canopen/drive_simulator_config.hpp"
 #include "serpentine/canopen/emcy.hpp"
 #include "serpentine/canopen/frame.hpp"
 #include "serpentine/canopen/nmt.hpp"
 #include "serpentine/canopen/sdo.hpp"
+#include "serpentine/trapezoid.hpp"
 
 namespace serpentine::canopen {
 
@@ -369,7 +369,7 @@ class DriveSimulator {
 
   // CiA 402 and motion.
   DriveState state_ = DriveState::switch_on_disabled;
-  detail::TrapezoidProfile profile_;
+  TrapezoidProfile profile_;
   double position_ = 0, velocity_ = 0;
   bool moving_ = false, halted_ = false, quick_stopping_ = false;
   bool set_point_acknowledged_ = false, internal_limit_ = false;

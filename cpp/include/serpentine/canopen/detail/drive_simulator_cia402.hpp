@@ -24,7 +24,7 @@ inline void DriveSimulator::apply_controlword(std::uint16_t word, std::int64_t n
   // Twice, so that 0x0F in ready to switch on goes through 3 and then 4.
   state_ = next_state(next_state(state_, command), command);
   if (before == DriveState::operation_enabled && state_ == DriveState::quick_stop_active) {
-    const detail::MotionSample now = profile_.at(now_ns);
+    const MotionSample now = profile_.at(now_ns);
     profile_.plan_stop(now_ns, now.position, now.velocity,
                        quick_stop_option_ == 1 ? profile_deceleration_ : quick_stop_deceleration_);
     quick_stopping_ = true;
@@ -55,7 +55,7 @@ inline void DriveSimulator::apply_profile_position_bits(std::uint16_t previous, 
   const bool halt = word & controlword::halt;
   if (halt && !halted_) {
     halted_ = true;
-    const detail::MotionSample now = profile_.at(now_ns);
+    const MotionSample now = profile_.at(now_ns);
     profile_.plan_stop(now_ns, now.position, now.velocity, profile_deceleration_);
   } else if (!halt && halted_) {
     halted_ = false;
@@ -94,7 +94,7 @@ inline void DriveSimulator::accept_set_point(std::uint16_t word, std::int64_t no
 }
 
 inline void DriveSimulator::start_move(std::int64_t start_ns, std::int32_t target) noexcept {
-  const detail::MotionSample from = profile_.at(start_ns);
+  const MotionSample from = profile_.at(start_ns);
   const double v_max = std::min(profile_velocity_, max_profile_velocity_);
   profile_.plan_move(start_ns, from.position, from.velocity, target, v_max, profile_acceleration_,
                      profile_deceleration_);
@@ -109,7 +109,7 @@ inline void DriveSimulator::stop_at_once(std::int64_t now_ns) noexcept {
 }
 
 inline void DriveSimulator::update_motion(std::int64_t now_ns) noexcept {
-  detail::MotionSample sample = profile_.at(now_ns);
+  MotionSample sample = profile_.at(now_ns);
   if (sample.done) {
     if (quick_stopping_) {
       quick_stopping_ = false;
