@@ -51,6 +51,7 @@
 
 #include "serpentine/canopen/controller.hpp"
 #include "serpentine/canopen/drive_network.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "serpentine/plan_file.hpp"
 #include "timing.hpp"  // cpp/src/can: serpentine-can's controller timing
 
@@ -269,7 +270,7 @@ Run run_plan(const Plan& plan, const Options& o, std::size_t expected_cycles) {
   const ControllerConfig config = executable_config(o);
   StepCounter counter(plan.steps());
   DriveNetwork net(drives_at_start(plan));
-  Controller controller(plan, config, &counter);
+  Controller controller(serpentine::canopen::set_point_table(plan), config, &counter);
   counter.controller = &controller;
   Run run;
   run.cycles.reserve(expected_cycles);

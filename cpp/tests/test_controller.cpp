@@ -20,6 +20,7 @@
 #include "plan_fixture.hpp"
 #include "serpentine/canopen/controller.hpp"
 #include "serpentine/canopen/drive_network.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "serpentine/plan_file.hpp"
 
 using serpentine::test::heap_allocations;
@@ -83,7 +84,9 @@ class Recorder : public ControllerObserver {
 class Bench {
  public:
   Bench(const Plan& plan, ControllerConfig config = {}, std::vector<DriveConfig> drives = {})
-      : plan_(plan), net(drives.empty() ? drive_configs(plan) : drives), controller(plan, config, &recorder) {
+      : Bench(set_point_table(plan), drives.empty() ? drive_configs(plan) : drives, config) {}
+  Bench(SetPointTable table, const std::vector<DriveConfig>& drives, ControllerConfig config = {})
+      : net(drives), controller(std::move(table), config, &recorder) {
     sent.reserve(200000);
   }
 
@@ -157,7 +160,6 @@ class Bench {
     return text;
   }
 
-  const Plan& plan_;
   Recorder recorder;
   DriveNetwork net;
   Controller controller;
@@ -206,6 +208,67 @@ TEST(Controller, RunsAPlanWithEveryAxisAtEveryTargetWhenItsStepIsReported) {
             << ", RPDO " << st.rpdos_sent << ", SDO " << st.sdo_requests_sent << ", heartbeat "
             << st.heartbeats_sent << "), received " << st.frames_received << ", SDO writes skipped "
             << st.sdo_writes_skipped << "\n";
+}
+
+// Two axes on nodes 3 and 9, three steps: the start, then moves of different lengths that end
+// together, as a plan would give them; the drive limits are the table's own.
+SetPointTable two_axis_table() {
+  SetPointTable t;
+  t.node_id = (Eigen::VectorXi(2) << 3, 9).finished();
+  t.target = CountMatrix(3, 2);
+  t.target << 100, -50, 2100, -50, 600, 950;
+  t.velocity = CountMatrix(3, 2);
+  t.velocity << 0, 0, 5000, 0, 5000, 5000;
+  t.acceleration = CountMatrix(3, 2);
+  t.acceleration << 0, 0, 25000, 0, 25000, 25000;
+  t.duration = Eigen::VectorXd(3);
+  t.duration << 0, profile_duration(2000, 5000, 25000), profile_duration(1500, 5000, 25000);
+  t.limits.max_velocity = (Counts(2) << 10000, 10000).finished();
+  t.limits.max_acceleration = (Counts(2) << 50000, 50000).finished();
+  t.limits.min_position = (Counts(2) << -100000, -100000).finished();
+  t.limits.max_position = (Counts(2) << 100000, 100000).finished();
+  return t;
+}
+
+std::vector<DriveConfig> drives_at(const SetPointTable& t, int step) {
+  std::vector<DriveConfig> drives(static_cast<std::size_t>(t.axes()));
+  for (int a = 0; a < t.axes(); ++a) {
+    drives[a].node_id = static_cast<std::uint8_t>(t.node_id[a]);
+    drives[a].initial_position = static_cast<std::int32_t>(t.target(step, a));
+  }
+  return drives;
+}
+
+TEST(Controller, RunsAPlainSetPointTableThatNoPlanFileMade) {
+  const SetPointTable table = two_axis_table();
+  Bench bench(table, drives_at(table, 0));
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  EXPECT_EQ(bench.recorder.steps, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(bench.controller.set_points().steps(), 3);
+  for (int a = 0; a < table.axes(); ++a) {
+    EXPECT_EQ(bench.net[a].node_id(), table.node_id[a]);
+    EXPECT_NEAR(bench.net[a].position_actual(), table.target(2, a), bench.controller.config().target_window);
+  }
+  // The bring-up wrote the table's limits: 0x607F of node 9 is its max velocity.
+  bool wrote_max_velocity = false;
+  for (const CanFrame& f : bench.sent)
+    if (f.id == cob::sdo_rx(9) && get_u16(&f.data[1]) == object::max_profile_velocity)
+      wrote_max_velocity = get_u32(&f.data[4]) == 10000;
+  EXPECT_TRUE(wrote_max_velocity);
+}
+
+TEST(Controller, RefusesASetPointTableWhoseSizesDisagree) {
+  ControllerConfig config;
+  SetPointTable table = two_axis_table();
+  EXPECT_NO_THROW(Controller(table, config));
+  table.velocity = CountMatrix::Zero(3, 1);  // one axis short
+  EXPECT_THROW(Controller(table, config), std::invalid_argument);
+  table = two_axis_table();
+  table.limits.max_position = Counts::Zero(1);
+  EXPECT_THROW(Controller(table, config), std::invalid_argument);
+  table = two_axis_table();
+  table.node_id = (Eigen::VectorXi(2) << 3, 3).finished();
+  EXPECT_THROW(Controller(table, config), std::invalid_argument);
 }
 
 TEST(Controller, BringUpSendsTheDesignSequence) {
@@ -327,7 +390,7 @@ TEST(Controller, ADriveLeftEnabledBySessionOneIsReEnabledBySessionTwo) {
   // Session two on the same drives, with a plan that starts where session one ended.
   ControllerConfig second_config;
   second_config.approach_start = true;  // plan5 starts at step 0; the drives are at step 2
-  Controller second(plan, second_config);
+  Controller second(set_point_table(plan), second_config);
   Recorder recorder;
   Controller& c = second;
   std::int64_t now = first.now;
@@ -701,7 +764,7 @@ TEST(Controller, TheWholeBringUpHasADeadline) {
   EXPECT_NE(bench.fault_text().find("bring-up deadline"), std::string::npos) << bench.fault_text();
   EXPECT_LT(bench.now, 1'000 * ms);
   config.bring_up_timeout_ns = 0;
-  EXPECT_THROW(Controller(plan, config), std::invalid_argument);
+  EXPECT_THROW(Controller(set_point_table(plan), config), std::invalid_argument);
 }
 
 TEST(Controller, ABootUpWhileConfiguringIsAFault) {
@@ -759,7 +822,7 @@ TEST(Controller, RefusesAPlanWhoseEndToleranceWouldBlindTheOverrunCheck) {
   for (const double tolerance : {0.2, 1e5, 1e12}) {
     Plan plan = make_plan(3);
     plan.limits.end_tolerance = tolerance;
-    EXPECT_THROW(Controller(plan, ControllerConfig{}), std::invalid_argument) << tolerance;
+    EXPECT_THROW(Controller(set_point_table(plan), ControllerConfig{}), std::invalid_argument) << tolerance;
   }
 }
 
@@ -792,10 +855,10 @@ TEST(Controller, RefusesAConfigurationItCannotRun) {
   const Plan& plan = plan5();
   ControllerConfig config;
   config.host_node_id = 3;  // a drive's id
-  EXPECT_THROW(Controller(plan, config), std::invalid_argument);
+  EXPECT_THROW(Controller(set_point_table(plan), config), std::invalid_argument);
   config = {};
   config.drive_consumer_ms = 100;  // not two host periods
-  EXPECT_THROW(Controller(plan, config), std::invalid_argument);
+  EXPECT_THROW(Controller(set_point_table(plan), config), std::invalid_argument);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1015,7 +1078,7 @@ TEST(BringUp, AnEdsWithoutARequiredObjectRefusesBeforeAnythingIsSent) {
   setup.objects = parse_eds("[1000]\nAccessType=ro\n[6040]\nAccessType=rw\n", "two.eds");
   config.drives.push_back(setup);
   try {
-    Controller controller(plan, config);
+    Controller controller(set_point_table(plan), config);
     FAIL() << "expected a refusal";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(

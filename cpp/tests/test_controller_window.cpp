@@ -11,6 +11,7 @@
 #include "plan_fixture.hpp"
 #include "serpentine/canopen/controller.hpp"
 #include "serpentine/canopen/drive_network.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 
 using namespace serpentine;
 using namespace serpentine::canopen;
@@ -42,7 +43,7 @@ struct Loop {
   std::array<CanFrame, 256> inbox{};
 
   Loop(const Plan& plan, const ControllerConfig& config, std::int64_t start_offset = 0)
-      : net(drives(plan, start_offset)), controller(plan, config, &steps) {}
+      : net(drives(plan, start_offset)), controller(set_point_table(plan), config, &steps) {}
 
   static std::vector<DriveConfig> drives(const Plan& plan, std::int64_t start_offset) {
     std::vector<DriveConfig> configs;

@@ -12,6 +12,7 @@
 
 #include "serpentine/canopen/drive_network.hpp"
 #include "serpentine/canopen/object_dictionary.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "sha256.hpp"
 #include "timing.hpp"
 
@@ -353,7 +354,7 @@ int execute(const Options& o, const Plan& plan, const ControllerConfig& config, 
   LoopObserver observer(recorder, plan.steps() + 1);
   std::unique_ptr<Controller> controller;
   try {
-    controller = std::make_unique<Controller>(plan, config, &observer);
+    controller = std::make_unique<Controller>(canopen::set_point_table(plan), config, &observer);
   } catch (const std::exception& e) {
     say("%s", e.what());
     return exit_code::error;

@@ -26,6 +26,7 @@
 #include "serpentine/canopen/emcy.hpp"
 #include "serpentine/canopen/frame.hpp"
 #include "serpentine/canopen/nmt.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "serpentine/canopen/sdo.hpp"
 
 namespace py = pybind11;
@@ -362,7 +363,8 @@ std::unique_ptr<ControllerHandle> make_controller(const std::string& plan_text,
   options.verify_arrangements = verify_arrangements;
   const PlanError error = read_plan(in, handle->plan, options);
   if (!error.ok()) throw py::value_error("plan: " + error.what());
-  handle->controller = std::make_unique<co::Controller>(handle->plan, config, &handle->recorder);
+  handle->controller =
+      std::make_unique<co::Controller>(co::set_point_table(handle->plan), config, &handle->recorder);
   return handle;
 }
 

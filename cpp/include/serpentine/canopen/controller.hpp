@@ -68,6 +68,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "serpentine/canopen/bring_up.hpp"
@@ -79,33 +80,36 @@
 #include "serpentine/canopen/frame.hpp"
 #include "serpentine/canopen/nmt.hpp"
 #include "serpentine/canopen/sdo.hpp"
+#include "serpentine/canopen/set_point_table.hpp"
 #include "serpentine/motion.hpp"
-#include "serpentine/plan_file.hpp"
 
 namespace serpentine::canopen {
 
 class Controller {
  public:
-  /// Setup: throws std::invalid_argument for a configuration or plan it cannot run. `plan` and
-  /// `observer` must outlive the controller.
-  Controller(const Plan& plan, const ControllerConfig& config, ControllerObserver* observer = nullptr)
-      : plan_(plan), config_(config), observer_(observer) {
+  /// Setup: throws std::invalid_argument for a configuration or set-point table it cannot run.
+  /// `observer` must outlive the controller; the table is kept (a Plan converts to one with
+  /// `set_point_table` in plan_set_points.hpp).
+  Controller(SetPointTable set_points, const ControllerConfig& config, ControllerObserver* observer = nullptr)
+      : table_(std::move(set_points)), config_(config), observer_(observer) {
     const std::string error = config.validation_error();
     if (!error.empty()) throw std::invalid_argument("controller config: " + error);
-    const Manipulator& m = plan.manipulator;
-    axes_count_ = m.axes();
-    if (plan.steps() < 1) throw std::invalid_argument("plan: expected at least one step");
-    if (plan.target.rows() != plan.steps() || plan.target.cols() != axes_count_ ||
-        plan.velocity.rows() != plan.steps() || plan.acceleration.rows() != plan.steps() ||
-        m.node_id.size() != axes_count_ || plan.limits.max_velocity.size() != axes_count_)
+    axes_count_ = table_.axes();
+    if (table_.steps() < 1) throw std::invalid_argument("plan: expected at least one step");
+    if (table_.target.rows() != table_.steps() || table_.target.cols() != axes_count_ ||
+        table_.velocity.rows() != table_.steps() || table_.acceleration.rows() != table_.steps() ||
+        table_.velocity.cols() != axes_count_ || table_.acceleration.cols() != axes_count_ ||
+        table_.limits.max_velocity.size() != axes_count_ ||
+        table_.limits.max_acceleration.size() != axes_count_ ||
+        table_.limits.min_position.size() != axes_count_ || table_.limits.max_position.size() != axes_count_)
       throw std::invalid_argument("plan: inconsistent sizes");
-    if (!(plan.limits.end_tolerance > 0 && plan.limits.end_tolerance <= max_end_tolerance_s))
+    if (!(table_.limits.end_tolerance > 0 && table_.limits.end_tolerance <= max_end_tolerance_s))
       throw std::invalid_argument("plan: end_tolerance expected > 0 s and <= 0.1 s");
-    last_step_ = config.last_step < 0 ? plan.steps() - 1 : std::min(config.last_step, plan.steps() - 1);
+    last_step_ = config.last_step < 0 ? table_.steps() - 1 : std::min(config.last_step, table_.steps() - 1);
     node_axis_.fill(-1);
     axes_.reserve(static_cast<std::size_t>(axes_count_));
     for (int a = 0; a < axes_count_; ++a) {
-      const int node = m.node_id[a];
+      const int node = table_.node_id[a];
       if (!valid_node_id(static_cast<unsigned>(node)))
         throw std::invalid_argument("node id of axis " + std::to_string(a) + ": expected 1..127, got " +
                                     std::to_string(node));
@@ -130,12 +134,12 @@ class Controller {
       check_objects(a, d, x.layout);
     }
     tx_.resize(static_cast<std::size_t>(8 * axes_count_ + 64));
-    approach_limits_ = plan.limits;
+    approach_limits_ = table_.limits;
     for (int a = 0; a < axes_count_; ++a) {
       approach_limits_.max_velocity[a] = std::max<std::int64_t>(
-          1, static_cast<std::int64_t>(plan.limits.max_velocity[a] * config.approach_speed_fraction));
+          1, static_cast<std::int64_t>(table_.limits.max_velocity[a] * config.approach_speed_fraction));
       approach_limits_.max_acceleration[a] = std::max<std::int64_t>(
-          1, static_cast<std::int64_t>(plan.limits.max_acceleration[a] * config.approach_speed_fraction));
+          1, static_cast<std::int64_t>(table_.limits.max_acceleration[a] * config.approach_speed_fraction));
     }
     approach_from_ = Counts::Zero(axes_count_);
     approach_to_ = Counts::Zero(axes_count_);
@@ -222,7 +226,8 @@ class Controller {
   int axes() const noexcept { return axes_count_; }
   const ControllerStats& stats() const noexcept { return stats_; }
   const ControllerConfig& config() const noexcept { return config_; }
-  const Plan& plan() const noexcept { return plan_; }
+  /// The set-points it runs.
+  const SetPointTable& set_points() const noexcept { return table_; }
   /// When the bring-up ended (every drive operation enabled), or -1.
   std::int64_t enabled_ns() const noexcept { return enabled_ns_; }
   std::int64_t start_ns() const noexcept { return start_ns_; }
@@ -421,7 +426,7 @@ class Controller {
   void diagnose_emcy(int a, std::int64_t now_ns) noexcept;
   void tick_stopping(std::int64_t now_ns) noexcept;
 
-  const Plan& plan_;
+  const SetPointTable table_;  // the steps it runs
   ControllerConfig config_;
   ControllerObserver* observer_;
   int axes_count_ = 0;

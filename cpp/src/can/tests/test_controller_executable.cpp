@@ -26,6 +26,7 @@
 #include "plan_fixture.hpp"
 #include "runner.hpp"
 #include "serpentine/canopen/drive_network.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "sha256.hpp"
 
 using serpentine::test::heap_allocations;
@@ -325,7 +326,7 @@ LoopReport retract_from(const Plan& plan, RetractEnvelope& envelope, canopen::Dr
   LoopObserver observer(recorder, legs.steps());
   canopen::ControllerConfig config;
   config.approach_start = true;
-  canopen::Controller controller(legs, config, &observer);
+  canopen::Controller controller(canopen::set_point_table(legs), config, &observer);
   observer.attach(controller);
   LoopOptions options;
   options.virtual_time = true;
@@ -423,7 +424,7 @@ TEST(Loop, ADryRunCompletesLogsCandumpAndAllocatesNothing) {
   LoopObserver observer(writer, plan.steps());
   canopen::ControllerConfig config;
   config.hold_after_step = true;
-  canopen::Controller controller(plan, config, &observer);
+  canopen::Controller controller(canopen::set_point_table(plan), config, &observer);
   observer.attach(controller);
   LoopOptions options;
   options.virtual_time = true;
@@ -500,7 +501,7 @@ TEST(Loop, TheRealTimeLoopOverAnFdAllocatesNothing) {
   config.pdo_timeout_ns = 300'000'000;
   config.step_margin_ns = 300'000'000;
   config.tx_deadline_ns = 200'000'000;
-  canopen::Controller controller(plan, config, &observer);
+  canopen::Controller controller(canopen::set_point_table(plan), config, &observer);
   observer.attach(controller);
   Loop loop(controller, *bus, recorder, LoopOptions{});
 

@@ -29,7 +29,7 @@ inline void Controller::check_objects(int a, const DriveSetup& d, const PdoLayou
 
 // The bring-up by SDO, per drive (DESIGN.md §5; the README lists it object by object).
 inline void Controller::begin_configuring(std::int64_t now_ns) noexcept {
-  const DriveLimits& limits = plan_.limits;
+  const DriveLimits& limits = table_.limits;
   for (int a = 0; a < axes_count_; ++a) {
     AxisState& x = axes_[a];
     const auto u32 = [](std::int64_t v) { return static_cast<std::uint32_t>(v); };

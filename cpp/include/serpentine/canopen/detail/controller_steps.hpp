@@ -26,7 +26,7 @@ inline void Controller::begin_step(int k, std::int64_t now_ns) noexcept {
   if (k == 0) {
     for (int a = 0; a < axes_count_; ++a) {
       approach_from_[a] = axes_[a].position;
-      approach_to_[a] = plan_.target(0, a);
+      approach_to_[a] = table_.target(0, a);
     }
     if (config_.approach_start) {
       const MotionResult r = synchronize(approach_limits_, approach_from_, approach_to_, approach_velocity_,
@@ -51,10 +51,10 @@ inline void Controller::begin_step(int k, std::int64_t now_ns) noexcept {
   }
   for (int a = 0; a < axes_count_; ++a) {
     AxisState& x = axes_[a];
-    const std::int64_t to = plan_.target(k, a);
-    x.moves = k == 0 || to != plan_.target(k - 1, a);
-    const std::int64_t v = k == 0 ? approach_velocity_[a] : plan_.velocity(k, a);
-    const std::int64_t acc = k == 0 ? approach_acceleration_[a] : plan_.acceleration(k, a);
+    const std::int64_t to = table_.target(k, a);
+    x.moves = k == 0 || to != table_.target(k - 1, a);
+    const std::int64_t v = k == 0 ? approach_velocity_[a] : table_.velocity(k, a);
+    const std::int64_t acc = k == 0 ? approach_acceleration_[a] : table_.acceleration(k, a);
     if (!x.moves || v <= 0 || acc <= 0) continue;
     const auto u32 = [](std::int64_t value) { return static_cast<std::uint32_t>(value); };
     if (x.velocity != u32(v))
@@ -76,14 +76,14 @@ inline void Controller::begin_step(int k, std::int64_t now_ns) noexcept {
 inline void Controller::send_set_points(std::int64_t now_ns) noexcept {
   for (AxisState& x : axes_) x.job_count = x.job_next = 0;
   const int k = step_;
-  const double duration = k == 0 ? approach_duration_ : plan_.duration[k];
-  const double margin_s = duration * (1.0 + config_.step_margin_fraction) + plan_.limits.end_tolerance;
+  const double duration = k == 0 ? approach_duration_ : table_.duration[k];
+  const double margin_s = duration * (1.0 + config_.step_margin_fraction) + table_.limits.end_tolerance;
   step_budget_ns_ = saturating_add(to_ns(margin_s), config_.step_margin_ns);
   step_planned_ns_ = to_ns(duration);
   step_started_ns_ = now_ns;
   for (int a = 0; a < axes_count_; ++a) {
     AxisState& x = axes_[a];
-    const std::int64_t to = plan_.target(k, a);
+    const std::int64_t to = table_.target(k, a);
     if (x.moves) {
       command(a, controlword::enable_operation | controlword::new_set_point, to);
       x.set_point = SetPoint::requested;
