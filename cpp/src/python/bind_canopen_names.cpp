@@ -1,0 +1,211 @@
+// serpentine._core.canopen, part: the enums and constants of CANopen (COB functions, NMT, CiA 402 states,
+// candump parse errors, simulator answers) and the object, statusword, controlword, EMCY and SDO
+// abort tables (docs/design.md §5). Registered first: later signatures name these types.
+
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <list>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bind_canopen_common.hpp"
+
+namespace serpentine::python::canopen_binding {
+
+void bind_names(py::module_& m) {
+  // --- enums ------------------------------------------------------------------------------------
+  py::enum_<co::CobFunction>(m, "CobFunction", "What a COB id is, by the predefined connection set.")
+      .value("nmt", co::CobFunction::nmt)
+      .value("sync", co::CobFunction::sync)
+      .value("emcy", co::CobFunction::emcy)
+      .value("tpdo1", co::CobFunction::tpdo1)
+      .value("tpdo2", co::CobFunction::tpdo2)
+      .value("tpdo3", co::CobFunction::tpdo3)
+      .value("tpdo4", co::CobFunction::tpdo4)
+      .value("rpdo1", co::CobFunction::rpdo1)
+      .value("rpdo2", co::CobFunction::rpdo2)
+      .value("rpdo3", co::CobFunction::rpdo3)
+      .value("rpdo4", co::CobFunction::rpdo4)
+      .value("sdo_tx", co::CobFunction::sdo_tx, "server -> client: a drive's SDO answer (0x580 + node)")
+      .value("sdo_rx", co::CobFunction::sdo_rx, "client -> server: the host's SDO request (0x600 + node)")
+      .value("heartbeat", co::CobFunction::heartbeat)
+      .value("other", co::CobFunction::other, "TIME, LSS, or an id that names no node");
+
+  py::enum_<co::NmtCommand>(m, "NmtCommand", "NMT commands (first byte of an id 0x000 frame).")
+      .value("start", co::NmtCommand::start)
+      .value("stop", co::NmtCommand::stop)
+      .value("enter_pre_operational", co::NmtCommand::enter_pre_operational)
+      .value("reset_node", co::NmtCommand::reset_node)
+      .value("reset_communication", co::NmtCommand::reset_communication);
+
+  py::enum_<co::NmtState>(m, "NmtState", "NMT state byte of a heartbeat.")
+      .value("boot_up", co::NmtState::boot_up)
+      .value("stopped", co::NmtState::stopped)
+      .value("operational", co::NmtState::operational)
+      .value("pre_operational", co::NmtState::pre_operational);
+
+  py::enum_<co::DriveState>(m, "DriveState", "CiA 402 drive state, as the statusword codes it.")
+      .value("not_ready_to_switch_on", co::DriveState::not_ready_to_switch_on)
+      .value("switch_on_disabled", co::DriveState::switch_on_disabled)
+      .value("ready_to_switch_on", co::DriveState::ready_to_switch_on)
+      .value("switched_on", co::DriveState::switched_on)
+      .value("operation_enabled", co::DriveState::operation_enabled)
+      .value("quick_stop_active", co::DriveState::quick_stop_active)
+      .value("fault_reaction_active", co::DriveState::fault_reaction_active)
+      .value("fault", co::DriveState::fault)
+      .value("unknown", co::DriveState::unknown, "a statusword matching no pattern");
+
+  py::enum_<co::ParseError>(m, "ParseError", "Why a candump line was refused.")
+      .value("none", co::ParseError::none)
+      .value("empty_line", co::ParseError::empty_line)
+      .value("bad_timestamp", co::ParseError::bad_timestamp)
+      .value("missing_interface", co::ParseError::missing_interface)
+      .value("missing_id", co::ParseError::missing_id)
+      .value("bad_id", co::ParseError::bad_id)
+      .value("extended_id", co::ParseError::extended_id)
+      .value("remote_frame", co::ParseError::remote_frame)
+      .value("fd_frame", co::ParseError::fd_frame)
+      .value("bad_dlc", co::ParseError::bad_dlc)
+      .value("bad_data", co::ParseError::bad_data)
+      .value("too_many_bytes", co::ParseError::too_many_bytes)
+      .value("dlc_mismatch", co::ParseError::dlc_mismatch)
+      .value("trailing_characters", co::ParseError::trailing_characters);
+
+  py::enum_<co::ReceiveStatus>(m, "ReceiveStatus", "What became of a frame offered to a simulated drive.")
+      .value("accepted", co::ReceiveStatus::accepted)
+      .value("ignored", co::ReceiveStatus::ignored, "not for this drive, or the drive is off")
+      .value("dropped", co::ReceiveStatus::dropped, "lost on the way (injected)")
+      .value("tx_queue_full", co::ReceiveStatus::tx_queue_full, "refused before it left the host (injected)");
+
+  py::enum_<co::TxStatus>(m, "TxStatus",
+                          "What a send on the simulated bus reports, as a SocketCAN write would.")
+      .value("sent", co::TxStatus::sent)
+      .value("queue_full", co::TxStatus::queue_full, "ENOBUFS: nothing was sent, try again later");
+
+  // --- constants ----------------------------------------------------------------------------------
+  m.attr("MAX_STANDARD_ID") = co::max_standard_id;
+  m.attr("MAX_NODE_ID") = co::max_node_id;
+  m.attr("RPDO1_LENGTH") = co::rpdo1_length;
+  m.attr("TPDO1_LENGTH") = co::tpdo1_length;
+  m.attr("OUTBOX_CAPACITY") = co::DriveSimulator::outbox_capacity;
+  m.attr("SDO_DEFAULT_TIMEOUT_NS") = co::SdoClient::default_timeout_ns;
+  {
+    namespace o = co::object;
+    py::dict objects;
+    objects["device_type"] = o::device_type;
+    objects["error_register"] = o::error_register;
+    objects["consumer_heartbeat_time"] = o::consumer_heartbeat_time;
+    objects["producer_heartbeat_time"] = o::producer_heartbeat_time;
+    objects["controlword"] = o::controlword;
+    objects["statusword"] = o::statusword;
+    objects["modes_of_operation"] = o::modes_of_operation;
+    objects["modes_of_operation_display"] = o::modes_of_operation_display;
+    objects["position_actual"] = o::position_actual;
+    objects["following_error_window"] = o::following_error_window;
+    objects["target_position"] = o::target_position;
+    objects["software_position_limit"] = o::software_position_limit;
+    objects["max_profile_velocity"] = o::max_profile_velocity;
+    objects["profile_velocity"] = o::profile_velocity;
+    objects["profile_acceleration"] = o::profile_acceleration;
+    objects["profile_deceleration"] = o::profile_deceleration;
+    m.attr("OBJECT") = objects;
+
+    namespace s = co::statusword;
+    py::dict status;
+    status["ready_to_switch_on"] = s::ready_to_switch_on;
+    status["switched_on"] = s::switched_on;
+    status["operation_enabled"] = s::operation_enabled;
+    status["fault"] = s::fault;
+    status["voltage_enabled"] = s::voltage_enabled;
+    status["quick_stop"] = s::quick_stop;
+    status["switch_on_disabled"] = s::switch_on_disabled;
+    status["warning"] = s::warning;
+    status["remote"] = s::remote;
+    status["target_reached"] = s::target_reached;
+    status["internal_limit_active"] = s::internal_limit_active;
+    status["set_point_acknowledge"] = s::set_point_acknowledge;
+    status["following_error"] = s::following_error;
+    m.attr("STATUSWORD") = status;
+
+    namespace c = co::controlword;
+    py::dict control;
+    control["switch_on_bit"] = c::switch_on_bit;
+    control["enable_voltage_bit"] = c::enable_voltage_bit;
+    control["quick_stop_bit"] = c::quick_stop_bit;
+    control["enable_operation_bit"] = c::enable_operation_bit;
+    control["new_set_point"] = c::new_set_point;
+    control["change_set_immediately"] = c::change_set_immediately;
+    control["relative"] = c::relative;
+    control["fault_reset_bit"] = c::fault_reset_bit;
+    control["halt"] = c::halt;
+    control["shutdown"] = c::shutdown;
+    control["switch_on"] = c::switch_on;
+    control["enable_operation"] = c::enable_operation;
+    control["disable_voltage"] = c::disable_voltage;
+    control["quick_stop"] = c::quick_stop;
+    control["fault_reset"] = c::fault_reset;
+    m.attr("CONTROLWORD") = control;
+
+    namespace e = co::emcy_code;
+    py::dict emcy;
+    emcy["error_reset"] = e::error_reset;
+    emcy["generic"] = e::generic;
+    emcy["continuous_over_current"] = e::continuous_over_current;
+    emcy["short_circuit"] = e::short_circuit;
+    emcy["dc_link_over_voltage"] = e::dc_link_over_voltage;
+    emcy["dc_link_under_voltage"] = e::dc_link_under_voltage;
+    emcy["can_overrun"] = e::can_overrun;
+    emcy["can_error_passive"] = e::can_error_passive;
+    emcy["heartbeat_error"] = e::heartbeat_error;
+    emcy["recovered_from_bus_off"] = e::recovered_from_bus_off;
+    emcy["can_id_collision"] = e::can_id_collision;
+    emcy["pdo_length_error"] = e::pdo_length_error;
+    emcy["pdo_length_exceeded"] = e::pdo_length_exceeded;
+    emcy["rpdo_timeout"] = e::rpdo_timeout;
+    emcy["following_error"] = e::following_error;
+    emcy["reference_limit"] = e::reference_limit;
+    m.attr("EMCY_CODE") = emcy;
+
+    namespace a = co::sdo_abort;
+    py::dict aborts;
+    aborts["toggle_bit"] = a::toggle_bit;
+    aborts["timeout"] = a::timeout;
+    aborts["command_specifier"] = a::command_specifier;
+    aborts["out_of_memory"] = a::out_of_memory;
+    aborts["unsupported_access"] = a::unsupported_access;
+    aborts["write_only"] = a::write_only;
+    aborts["read_only"] = a::read_only;
+    aborts["no_object"] = a::no_object;
+    aborts["cannot_map"] = a::cannot_map;
+    aborts["pdo_length"] = a::pdo_length;
+    aborts["parameter_incompatibility"] = a::parameter_incompatibility;
+    aborts["internal_incompatibility"] = a::internal_incompatibility;
+    aborts["hardware_error"] = a::hardware_error;
+    aborts["length_mismatch"] = a::length_mismatch;
+    aborts["length_too_high"] = a::length_too_high;
+    aborts["length_too_low"] = a::length_too_low;
+    aborts["no_sub_index"] = a::no_sub_index;
+    aborts["value_range"] = a::value_range;
+    aborts["value_too_high"] = a::value_too_high;
+    aborts["value_too_low"] = a::value_too_low;
+    aborts["max_below_min"] = a::max_below_min;
+    aborts["resource_unavailable"] = a::resource_unavailable;
+    aborts["general"] = a::general;
+    aborts["cannot_store"] = a::cannot_store;
+    aborts["local_control"] = a::local_control;
+    aborts["device_state"] = a::device_state;
+    aborts["no_dictionary"] = a::no_dictionary;
+    aborts["no_data"] = a::no_data;
+    m.attr("SDO_ABORT") = aborts;
+  }
+}
+
+}  // namespace serpentine::python::canopen_binding
