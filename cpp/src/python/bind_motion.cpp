@@ -240,7 +240,7 @@ void bind_motion(py::module_& m) {
 
   m.def("trapezoid_position",
         py::vectorize([](std::int64_t distance, std::int64_t velocity, std::int64_t acceleration, double t) {
-          return trapezoid_position(distance, velocity, acceleration, t);
+          return trapezoid_travel(distance, velocity, acceleration, t);
         }),
         py::arg("distance"), py::arg("velocity"), py::arg("acceleration"), py::arg("t"),
         "Where a drive is (counts from its start, signed as distance) t s into the rest-to-rest profile of\n"

@@ -10,9 +10,9 @@
 namespace serpentine::canopen {
 
 // The demand now: the CSP interpolation while it drives the axis, else the profile's.
-inline detail::MotionSample DriveSimulator::current_motion(std::int64_t now_ns) const noexcept {
+inline MotionSample DriveSimulator::current_motion(std::int64_t now_ns) const noexcept {
   if (!in_csp()) return profile_.at(now_ns);
-  detail::MotionSample sample;
+  MotionSample sample;
   if (now_ns >= csp_end_ns_ || csp_end_ns_ <= csp_start_ns_) {
     sample.position = csp_to_;
     sample.velocity = 0.0;
@@ -35,7 +35,7 @@ inline void DriveSimulator::csp_hold(std::int64_t now_ns, double position) noexc
 
 // 0x607A was written in CSP: interpolate to it over one period from the demand now.
 inline void DriveSimulator::csp_command(std::int64_t now_ns) noexcept {
-  const detail::MotionSample here = current_motion(now_ns);
+  const MotionSample here = current_motion(now_ns);
   csp_lag_ = std::abs(csp_to_ - here.position);  // the previous set-point's unreached part
   std::int64_t target = target_position_;
   internal_limit_ = target < min_position_limit_ || target > max_position_limit_;

@@ -251,7 +251,7 @@ inline std::uint32_t DriveSimulator::write_object(std::uint16_t index, std::uint
         previous_mode_ = mode_of_operation_display();
         mode_set_ns_ = now_ns;
         // The new mode starts from where the axis is, at rest in the new mode's terms.
-        const detail::MotionSample here = current_motion(now_ns);
+        const MotionSample here = current_motion(now_ns);
         profile_.hold(here.position);
         csp_hold(now_ns, here.position);
       }

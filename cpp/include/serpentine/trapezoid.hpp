@@ -1,18 +1,34 @@
 #pragma once
-// The simulated drive's motion (drive_simulator.hpp, docs/design.md §10.2): a trapezoid (or
-// triangle) from any position and velocity to a target, and a ramp down, closed-form in time so
-// that results do not depend on how often the simulator is ticked.
+// The motion profile of one CiA 402 drive in profile position mode (docs/design.md §7, §10.2):
+// the one place its maths lives. `profile_duration` is what the planner synchronises with (a
+// rest-to-rest trapezoid, acceleration = deceleration); `TrapezoidProfile` is the same shape from
+// any start state (a running move replaced, a halt, a quick stop with its own deceleration), as
+// the drive simulator runs it; `trapezoid_travel` evaluates the planner's shape at a time, for
+// whoever needs the ideal motion of a step (following error, the demo's ideal drives).
+// Closed-form in time, so that results do not depend on how often they are sampled.
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
-namespace serpentine::canopen {
+namespace serpentine {
 
-namespace detail {
+/// How long a drive takes to move `distance` counts from rest to rest with profile velocity
+/// `velocity` and acceleration = deceleration `acceleration`: d/v + v/a, or 2 sqrt(d/a) when
+/// the move is too short to reach v. 0 for no move; infinity when it could never end.
+inline double profile_duration(std::int64_t distance, std::int64_t velocity,
+                               std::int64_t acceleration) noexcept {
+  const double d = static_cast<double>(distance < 0 ? -distance : distance);
+  if (d == 0) return 0.0;
+  if (velocity <= 0 || acceleration <= 0) return std::numeric_limits<double>::infinity();
+  const double v = static_cast<double>(velocity), a = static_cast<double>(acceleration);
+  return d * a >= v * v ? d / v + v / a : 2.0 * std::sqrt(d / a);
+}
 
+/// Where a profile is at one instant.
 struct MotionSample {
   double position = 0;
   double velocity = 0;
@@ -78,7 +94,11 @@ class TrapezoidProfile {
 
   MotionSample at(std::int64_t now_ns) const noexcept {
     if (count_ == 0 || now_ns - start_ns_ >= duration_ns_) return {end_position_, 0.0, true};
-    double t = static_cast<double>(std::max<std::int64_t>(0, now_ns - start_ns_)) * 1e-9;
+    return after(static_cast<double>(std::max<std::int64_t>(0, now_ns - start_ns_)) * 1e-9);
+  }
+
+  /// `t` s after the start (clamped to the end; exactly at the end only from `at(end_ns())` on).
+  MotionSample after(double t) const noexcept {
     double p = p0_, v = v0_;
     for (std::size_t i = 0; i < count_; ++i) {
       const Segment& s = segments_[i];
@@ -92,6 +112,9 @@ class TrapezoidProfile {
     }
     return {end_position_, 0.0, true};
   }
+
+  /// Seconds from the start to rest.
+  double duration() const noexcept { return duration_s_; }
 
   std::int64_t start_ns() const noexcept { return start_ns_; }
   std::int64_t end_ns() const noexcept { return start_ns_ + duration_ns_; }
@@ -127,6 +150,18 @@ class TrapezoidProfile {
   double end_position_ = 0;
 };
 
-}  // namespace detail
+/// Signed counts covered `t` s after the start of the rest-to-rest profile whose duration is
+/// `profile_duration(distance, velocity, acceleration)`: 0 before the start, `distance` from its end
+/// on (and, for a profile that could never end, 0 throughout).
+inline double trapezoid_travel(std::int64_t distance, std::int64_t velocity, std::int64_t acceleration,
+                               double t) noexcept {
+  if (distance == 0 || velocity <= 0 || acceleration <= 0 || !(t > 0)) return 0.0;
+  const double a = static_cast<double>(acceleration);
+  TrapezoidProfile profile;
+  profile.plan_move(0, 0.0, 0.0, static_cast<double>(distance), static_cast<double>(velocity), a, a);
+  // At the planner's end (which may differ from the sum of the pieces in the last bit) it is there.
+  const double end = std::min(profile.duration(), profile_duration(distance, velocity, acceleration));
+  return t >= end ? static_cast<double>(distance) : profile.after(t).position;
+}
 
-}  // namespace serpentine::canopen
+}  // namespace serpentine
