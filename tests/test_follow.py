@@ -1,4 +1,4 @@
-"""Planner.follow (DESIGN.md §3, mode 3): a leg of length d takes exactly ceil(d / step) equal
+"""Planner.follow (docs/design.md §5, mode 3): a leg of length d takes exactly ceil(d / step) equal
 steps landing exactly on its target, and what a follow cannot do is refused before it moves."""
 
 import math

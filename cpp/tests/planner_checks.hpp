@@ -1,5 +1,5 @@
 #pragma once
-// The invariants of DESIGN.md §3 as gtest expectations, and a snapshot of a planner's state
+// The invariants of docs/design.md §5 as gtest expectations, and a snapshot of a planner's state
 // that a refused step must leave exactly as it was; shared by the planner's gtest files.
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Mode 3, follow (DESIGN.md §3): a leg of length d takes exactly ceil(d / step) equal steps and
+// Mode 3, follow (docs/design.md §5): a leg of length d takes exactly ceil(d / step) equal steps and
 // lands exactly on its target; what a follow cannot do is refused before it moves.
 
 #include <gtest/gtest.h>

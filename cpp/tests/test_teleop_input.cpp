@@ -1,4 +1,4 @@
-// Operator input: the input-log reader and writer (DESIGN.md §5a) and the Linux joystick / evdev
+// Operator input: the input-log reader and writer (docs/design.md §14) and the Linux joystick / evdev
 // decoders with the gamepad map.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-"""The coupled cable model (docs/design.md §4) and drive scaling (cable/feed mm <-> motor counts)."""
+"""The coupled cable model (docs/design.md §15) and drive scaling (cable/feed mm <-> motor counts)."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """A simulated arm: what the joints really do for commanded cable displacements and feed.
 
 The commanded cable displacements (N, 3) mm are what the drives did; the actual joint angles
-follow through the coupled cable model (docs/design.md §4) with configurable imperfections, each off
+follow through the coupled cable model (docs/design.md §15) with configurable imperfections, each off
 by default, so that a perfect arm reproduces the commanded angles exactly:
 
 backlash (``backlash``, mm per cable)

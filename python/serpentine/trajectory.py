@@ -1,4 +1,4 @@
-"""Continuous motion: a plan's set-points traversed without stopping (docs/design.md §4).
+"""Continuous motion: a plan's set-points traversed without stopping (docs/design.md §15).
 
 The time parametrisation is the C++ core's (``trajectory.hpp``, ``setpoint_stream.hpp``);
 this module gives it numpy shapes, and measures what matters for follow-the-leader motion: how

@@ -17,7 +17,7 @@ namespace serpentine {
 
 inline constexpr double pi = 3.14159265358979323846;
 inline constexpr int cables_per_section = 3;
-/// The most sections a description may have. DESIGN.md asks that 1000 still work; the bound is
+/// The most sections a description may have. 1000 must still work (docs/design.md §2); the bound is
 /// ten times that, so that a typo (`sections = 100000`) is refused at once instead of planning
 /// for minutes (the software position limits sum over the joints each cable crosses: O(N^2)).
 inline constexpr int max_sections = 10000;

@@ -60,7 +60,7 @@ inline const char* status_name(Status s) {
   return "?";
 }
 
-/// The shortest tip move a step makes, mm: the length tolerance of the invariants (DESIGN.md §3).
+/// The shortest tip move a step makes, mm: the length tolerance of the invariants (docs/design.md §5).
 /// A shorter move is refused (`invalid_input`); follow treats a target closer than this to the
 /// tip as reached, so that it never appends a step of rounding length whose direction is noise.
 constexpr double min_step = 1e-9;

@@ -1,5 +1,5 @@
 #pragma once
-// A set-point stream for continuous motion (docs/design.md §4 and §5): an online source (a
+// A set-point stream for continuous motion (docs/design.md §15): an online source (a
 // plan, the teleop executor) extends it waypoint by waypoint with the absolute targets of
 // every axis (counts, as `arrangement_targets` makes them); every control period it yields one
 // set-point per axis (cyclic synchronous position, 0x607A every SYNC), continuous in velocity,

@@ -1,5 +1,5 @@
 #pragma once
-// Time parametrisation of a whole plan (docs/design.md §4): from the axis set-points of a
+// Time parametrisation of a whole plan (docs/design.md §15): from the axis set-points of a
 // sequence of arrangements (counts, as `arrangement_targets` makes them) and every axis'
 // velocity and acceleration limits, the axis set-points of every control period of a motion
 // that passes through every arrangement without stopping, continuous in velocity, within the

@@ -1,5 +1,5 @@
 #pragma once
-// The geometric path of continuous motion (docs/design.md §4): a curve in axis space (the 3N+1
+// The geometric path of continuous motion (docs/design.md §15): a curve in axis space (the 3N+1
 // axes, in counts) through a sequence of set-points, C1 (its tangent is continuous, so a
 // trajectory along it is continuous in velocity), made of one cubic Hermite segment between
 // consecutive set-points.

@@ -1,5 +1,5 @@
 #pragma once
-// The phase plane of a path in axis space (docs/design.md §4): what path speeds and path
+// The phase plane of a path in axis space (docs/design.md §15): what path speeds and path
 // accelerations every axis' velocity and acceleration limits allow at one point of the path.
 //
 // Along a path q(s), an axis moves with velocity q'(s) s-dot and acceleration

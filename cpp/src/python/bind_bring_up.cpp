@@ -1,4 +1,4 @@
-// The bring-up's view of a drive in serpentine._core.canopen (DESIGN.md §5): PDO layouts, the
+// The bring-up's view of a drive in serpentine._core.canopen (docs/design.md §9): PDO layouts, the
 // objects of a drive (from an EDS through parse_eds, or from entries another reader found, e.g.
 // the `canopen` package's import_od), drive setups and the notes of a bring-up in words.
 

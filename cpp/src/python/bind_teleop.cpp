@@ -59,7 +59,7 @@ void bind_teleop(py::module_& m) {
     }
   });
 
-  py::class_<Command>(m, "Command", "One sample of the operator's input (docs/design.md §5a).")
+  py::class_<Command>(m, "Command", "One sample of the operator's input (docs/design.md §14).")
       .def(py::init([](double t, double yaw, double pitch, double feed, bool enable, bool quick_stop,
                        bool aim) { return Command{t, yaw, pitch, feed, enable, quick_stop, aim}; }),
            py::kw_only(), py::arg("t") = 0.0, py::arg("yaw") = 0.0, py::arg("pitch") = 0.0,

@@ -1,4 +1,4 @@
-"""What each drive of the bus has, for the bring-up (DESIGN.md §5).
+"""What each drive of the bus has, for the bring-up (docs/design.md §9).
 
 A drive's EDS or DCF (CiA 306) says which objects it has; the controller then writes only those,
 skips the optional ones it lacks (and says so in :attr:`RunResult.notes`) and refuses, naming the

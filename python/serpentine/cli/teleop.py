@@ -1,4 +1,4 @@
-"""``serpentine teleop``: fly the arm by hand (docs/design.md §5a), here from an input log on
+"""``serpentine teleop``: fly the arm by hand (docs/design.md §14), here from an input log on
 simulated drives.
 
 The C++ executor flies the log on the control clock (serpentine.teleop.replay): each period's

@@ -1,4 +1,4 @@
-"""Manual navigation (docs/design.md §5a): the operator flies the arm, the planner runs in the loop.
+"""Manual navigation (docs/design.md §14): the operator flies the arm, the planner runs in the loop.
 
 The rules live in the C++ core (``cpp/include/serpentine/teleop``): the operator command, the
 input log (JSON lines, one sample per control period), the gamepad decoders and the online

@@ -1,7 +1,7 @@
 """The drawing: one step of a :class:`~serpentine.view.sources.Track` as a viser scene.
 
 What is drawn (scene units metres, the browser's three.js convention; Z up, Y along the rail as
-in DESIGN.md §2):
+in docs/design.md §3):
 
 - the rail bed and the base carriage, as the URDF draws them (:mod:`serpentine.urdf`);
 - every section as a cylinder of its real diameter (cable circle plus

@@ -1,6 +1,6 @@
 #pragma once
 // What the bring-up is told about each drive (its PDO layout, its object dictionary) and what it
-// reports back that is not a fault (DESIGN.md §5): an optional object skipped because the drive
+// reports back that is not a fault (docs/design.md §9): an optional object skipped because the drive
 // lacks it, the error register and error code it found, where it put its heartbeat consumer
 // entry. Notes go to the controller's observer and into the run's log in words.
 

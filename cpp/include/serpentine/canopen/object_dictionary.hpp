@@ -1,6 +1,6 @@
 #pragma once
 // What a drive has: the objects of its object dictionary as its EDS or DCF (CiA 306) lists them,
-// and which of them a bring-up needs (DESIGN.md §5). A drive described by an EDS gets only
+// and which of them a bring-up needs (docs/design.md §9). A drive described by an EDS gets only
 // writes to objects it has; an optional object it lacks is skipped (and the skip reported), a
 // required one it lacks refuses the run before anything is sent. Without an EDS the bring-up
 // finds out by SDO: a required object is uploaded first, an optional one that answers abort

@@ -1,5 +1,5 @@
 #pragma once
-// The PDOs the controller uses, and how a bring-up writes them (DESIGN.md §5). Real drives ship
+// The PDOs the controller uses, and how a bring-up writes them (docs/design.md §9). Real drives ship
 // other factory maps (RPDO1 with 0x60FF only, TPDO1 with the statusword alone, transmission type
 // 254 or 255, PDOs disabled), so the controller never assumes one: in pre-operational it writes
 // the communication and mapping parameters of one RPDO and one TPDO per drive by SDO, the order

@@ -1,5 +1,5 @@
 #pragma once
-// What is on the bus, and whether each drive can run serpentine (DESIGN.md §5): a sans-IO
+// What is on the bus, and whether each drive can run serpentine (docs/design.md §9): a sans-IO
 // prober that reads, by expedited SDO upload, each node's device type 0x1000, identity 0x1018,
 // supported drive modes 0x6502, heartbeat producer 0x1017, error register 0x1001 and error code
 // 0x603F, the objects the bring-up needs or may skip, and its current PDO maps (0x1400..0x1403 /

@@ -1,5 +1,5 @@
 #pragma once
-// One operator command per control period (docs/design.md §5a): what the stick, the dead-man and
+// One operator command per control period (docs/design.md §14): what the stick, the dead-man and
 // the buttons say at one sample. The executor (teleop/executor.hpp) turns it into a planner step.
 
 #include <cmath>

@@ -1,5 +1,5 @@
 #pragma once
-// The online executor of manual navigation (docs/design.md §5a): each control period one operator
+// The online executor of manual navigation (docs/design.md §14): each control period one operator
 // command becomes at most one planner motion, and the arrangement it reaches becomes the axis
 // targets of a waypoint for the set-point stream, due one period later. Sans-IO like the
 // Controller: commands and times in, waypoints and events out; no device, bus or clock inside.

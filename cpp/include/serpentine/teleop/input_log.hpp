@@ -1,5 +1,5 @@
 #pragma once
-// The input log of docs/design.md §5a: JSON lines, one object per sample,
+// The input log of docs/design.md §14: JSON lines, one object per sample,
 //     {"t": 0.05, "yaw": 0, "pitch": 0.5, "feed": 1, "enable": true}
 // plus the optional buttons "quick_stop" and "aim" (false when absent). t is in seconds and never
 // goes back; yaw, pitch and feed lie in [-1, 1]; enable is required (a log that does not say

@@ -27,7 +27,7 @@ inline void Controller::check_objects(int a, const DriveSetup& d, const PdoLayou
       if (!d.objects.find(index, sub)) lacks(index, sub, pdo_object_name(index));
 }
 
-// The bring-up by SDO, per drive (DESIGN.md §5; the README lists it object by object).
+// The bring-up by SDO, per drive (docs/design.md §9; the README lists it object by object).
 inline void Controller::begin_configuring(std::int64_t now_ns) noexcept {
   const DriveLimits& limits = table_.limits;
   for (int a = 0; a < axes_count_; ++a) {
