@@ -79,8 +79,7 @@ TEST(MotionProfile, TrapezoidPositionRunsTheProfileOntoItsTarget) {
   EXPECT_DOUBLE_EQ(trapezoid_travel(-10000, 1000, 2000, 5.0), -4750.0);  // signed as the move
   // A triangle (d = 100, a = 400: peak 200 at 0.5 s, end at 1 s), symmetric about its middle.
   EXPECT_DOUBLE_EQ(trapezoid_travel(100, 1000, 400, 0.5), 50.0);
-  EXPECT_DOUBLE_EQ(trapezoid_travel(100, 1000, 400, 0.25) + trapezoid_travel(100, 1000, 400, 0.75),
-                   100.0);
+  EXPECT_DOUBLE_EQ(trapezoid_travel(100, 1000, 400, 0.25) + trapezoid_travel(100, 1000, 400, 0.75), 100.0);
   // No move, or a profile that cannot move, stays where it is.
   EXPECT_EQ(trapezoid_travel(0, 1000, 2000, 1.0), 0.0);
   EXPECT_EQ(trapezoid_travel(500, 0, 2000, 1.0), 0.0);

@@ -1,5 +1,6 @@
 // serpentine-can's command line (CLI11): the subcommands each add themselves (cli_run.cpp: run
-// and retract; cli_check.cpp: check; probe_cli.cpp: probe), usage errors exit 2 with one line saying what was wrong.
+// and retract; cli_check.cpp: check; probe_cli.cpp: probe), usage errors exit 2 with one line saying what was
+// wrong.
 
 #include "cli.hpp"
 

@@ -11,9 +11,9 @@
 #include <sstream>
 
 #include "cli.hpp"
-#include "serpentine/canopen/plan_set_points.hpp"
 #include "serpentine/canopen/drive_network.hpp"
 #include "serpentine/canopen/object_dictionary.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "sha256.hpp"
 #include "timing.hpp"
 

@@ -2,10 +2,11 @@
 // protocol is the sans-IO Prober (serpentine/canopen/probe.hpp); this file only parses the
 // options, puts the prober on a bus and prints what it found.
 
+#include "probe_cli.hpp"
+
 #include <time.h>
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -19,7 +20,6 @@
 
 #include "bus.hpp"
 #include "cli.hpp"
-#include "probe_cli.hpp"
 #include "runner.hpp"
 #include "serpentine/canopen/probe.hpp"
 #include "serpentine/plan_file.hpp"
@@ -124,13 +124,16 @@ void add_probe_command(CLI::App& app, Command& chosen) {
       "ready; 4: a node of the plan or list is absent or unfit)");
   auto o = std::make_shared<ProbeOptions>();
   probe->add_option("--bus", o->bus, "socketcan:IFACE or fd:N, as for run")->type_name("BUS")->required();
-  CLI::Option* plan =
-      probe->add_option("--plan", o->plan, "the nodes of this plan's manipulator: each must be present and ready")
-          ->type_name("PLAN");
+  CLI::Option* plan = probe
+                          ->add_option("--plan", o->plan,
+                                       "the nodes of this plan's manipulator: each must be present and ready")
+                          ->type_name("PLAN");
   probe->add_option("--nodes", o->nodes, "these nodes (1-19,25): each must be present and ready")
       ->type_name("LIST")
       ->excludes(plan);
-  probe->add_option("--sdo-timeout-ms", o->sdo_timeout_ms, "how long a node has to answer each request, default 100")
+  probe
+      ->add_option("--sdo-timeout-ms", o->sdo_timeout_ms,
+                   "how long a node has to answer each request, default 100")
       ->type_name("MS")
       ->check(whole_number(1, 60'000));
   probe->callback([&chosen, o] {
