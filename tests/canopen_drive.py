@@ -18,7 +18,7 @@ import time
 import canopen
 from canopen.sdo.exceptions import SdoAbortedError
 
-from serpentine.can.runner import _trapezoid
+from serpentine import _core
 
 NOT_VALID = 0x80000000
 
@@ -73,7 +73,7 @@ class Cia402Drive:
         self.internal_limit = False
         self.move_from = self.move_to = position
         self.move_start = 0.0
-        self.move_v = self.move_a = 1.0
+        self.move_v = self.move_a = 1
         self.halted_at = None
         self.sync_counts = [0, 0, 0, 0]
         self._pdos = None  # (rpdos, tpdos) as configured: read again after a write to 0x14xx..0x1Axx
@@ -103,10 +103,10 @@ class Cia402Drive:
         now = time.monotonic() if now is None else now
         if self.halted_at is not None:
             return self.halted_at
-        distance = abs(self.move_to - self.move_from)
-        done = _trapezoid(distance, self.move_v, self.move_a, now - self.move_start)
-        sign = 1 if self.move_to >= self.move_from else -1
-        return round(self.move_from + sign * done)
+        travel = _core.trapezoid_position(
+            self.move_to - self.move_from, self.move_v, self.move_a, now - self.move_start
+        )
+        return round(self.move_from + float(travel))
 
     def moving(self, now: float) -> bool:
         return self.halted_at is None and self.position(now) != self.move_to
@@ -331,7 +331,7 @@ class Cia402Drive:
         if self.has(0x607F):
             v = min(v, max(1, self.raw(0x607F)))
         self.move_from, self.move_to, self.move_start = start, target, now
-        self.move_v, self.move_a = float(v), float(max(1, self.raw(0x6083)))
+        self.move_v, self.move_a = int(v), int(max(1, self.raw(0x6083)))
 
     def _stop(self, now: float) -> None:
         here = self.position(now)
