@@ -337,6 +337,8 @@ TEST(Controller, BringUpSendsTheDesignSequence) {
       sdo4(0x6084, 0, plan.limits.max_acceleration[0]),
       make_frame(0x601, {0x2B, 0x5A, 0x60, 0x00, 0x02, 0x00, 0, 0}),  // quick stop option 2
       sdo4(0x6085, 0, 2 * plan.limits.max_acceleration[0]),
+      make_frame(0x601, {0x2B, 0x07, 0x60, 0x00, 0x03, 0x00, 0, 0}),  // abort connection: quick stop
+      sdo4(0x6067, 0, ControllerConfig{}.target_window),              // position window
       up(0x1016, 0),
       up(0x1016, 1),
       up(0x1016, 2),                                                        // a free consumer entry
@@ -476,10 +478,11 @@ TEST(Controller, TransientEnobufsIsRetriedAndPersistentEnobufsIsAFault) {
     ASSERT_EQ(bench.run(), ControllerStatus::stopped);
     EXPECT_EQ(bench.controller.fault().kind, FaultClass::tx_queue_full) << bench.fault_text();
     EXPECT_NE(bench.fault_text().find("ENOBUFS"), std::string::npos);
-    // Nothing reaches the drives any more: their heartbeat consumers stop them.
+    // Nothing reaches the drives any more: their heartbeat consumers stop them, by the quick
+    // stop the bring-up wrote to 0x6007.
     bench.idle_drives(1000);
     for (std::size_t a = 0; a < bench.net.size(); ++a)
-      EXPECT_EQ(bench.net[a].drive_state(), DriveState::fault);
+      EXPECT_EQ(bench.net[a].drive_state(), DriveState::switch_on_disabled);
     EXPECT_TRUE(bench.all_still());
   }
 }
@@ -901,7 +904,7 @@ std::string sent_sdo_objects(const Bench& bench, std::uint8_t node) {
 TEST(BringUp, ADriveLackingOptionalObjectsRunsAndTheSkipsAreNoted) {
   const Plan& plan = plan5();
   std::vector<DriveConfig> drives = drive_configs(plan);
-  drives[2].absent_objects = {0x607F, 0x605A, 0x6084, 0x1016, 0x6085};
+  drives[2].absent_objects = {0x607F, 0x605A, 0x6084, 0x1016, 0x6085, 0x6007, 0x6067};
   ControllerConfig config;
   config.last_step = 2;
   Bench bench(plan, config, drives);
@@ -912,6 +915,9 @@ TEST(BringUp, ADriveLackingOptionalObjectsRunsAndTheSkipsAreNoted) {
       << notes;
   EXPECT_NE(notes.find("0x605A:00 (quick stop option code)"), std::string::npos) << notes;
   EXPECT_NE(notes.find("node 3 (axis 2) has no 0x1016:00"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("node 3 (axis 2) has no 0x6007:00 (abort connection option code)"), std::string::npos)
+      << notes;
+  EXPECT_NE(notes.find("node 3 (axis 2) has no 0x6067:00 (position window)"), std::string::npos) << notes;
   // No 0x6084 in the steps for that drive, and no consumer entry to switch off at the end.
   const std::string objects = sent_sdo_objects(bench, 3);
   EXPECT_EQ(objects.find("6084:00", objects.rfind("1017:00 ")), std::string::npos) << objects;

@@ -407,10 +407,10 @@ TEST(DriveSimulator, SdoWriteAndReadBackByteExact) {
 TEST(DriveSimulator, SdoReadsEveryObject) {
   Bench bench({drive_config(5)});
   const std::pair<std::uint16_t, std::uint8_t> objects[] = {
-      {0x1000, 0}, {0x1001, 0}, {0x1016, 0}, {0x1016, 1}, {0x1017, 0}, {0x6040, 0}, {0x6041, 0},
-      {0x6060, 0}, {0x6061, 0}, {0x6064, 0}, {0x6065, 0}, {0x607A, 0}, {0x607D, 0}, {0x607D, 1},
-      {0x607D, 2}, {0x607F, 0}, {0x6081, 0}, {0x6083, 0}, {0x6084, 0}, {0x603F, 0}, {0x605A, 0},
-      {0x6085, 0}, {0x6502, 0}, {0x1016, 2}, {0x1400, 1}, {0x1603, 8}, {0x1A00, 0}, {0x1803, 2}};
+      {0x1000, 0}, {0x1001, 0}, {0x1016, 0}, {0x1016, 1}, {0x1017, 0}, {0x6040, 0}, {0x6041, 0}, {0x6060, 0},
+      {0x6061, 0}, {0x6064, 0}, {0x6065, 0}, {0x607A, 0}, {0x607D, 0}, {0x607D, 1}, {0x607D, 2}, {0x607F, 0},
+      {0x6081, 0}, {0x6083, 0}, {0x6084, 0}, {0x603F, 0}, {0x605A, 0}, {0x6085, 0}, {0x6007, 0}, {0x6067, 0},
+      {0x6502, 0}, {0x1016, 2}, {0x1400, 1}, {0x1603, 8}, {0x1A00, 0}, {0x1803, 2}};
   for (const auto& [index, sub] : objects)
     EXPECT_EQ(bench.read(5, index, sub), SdoStatus::done) << std::hex << index << ":" << int(sub);
   std::uint32_t value = 0;
@@ -1009,6 +1009,55 @@ TEST(FaultInjection, DriveNoticesTheHostHeartbeatStopping) {
   EXPECT_EQ(emcys[0].error_code, emcy_code::heartbeat_error);
   bench.run_for(5 * ms);
   EXPECT_EQ(bench.drive(5).drive_state(), DriveState::fault);
+}
+
+TEST(FaultInjection, TheAbortConnectionOptionSaysWhatTheDriveDoesWhenTheHostFallsSilent) {
+  // 0x6007 = 3: a quick stop (ramp with 0x6085, then switch on disabled) instead of a fault.
+  DriveConfig config = drive_config(5);
+  config.quick_stop_deceleration = 100'000;  // a ramp long enough to be seen
+  Bench bench({config});
+  ASSERT_NO_FATAL_FAILURE(bring_up(bench, 5));
+  std::uint32_t option = 0;
+  ASSERT_EQ(bench.read(5, 0x6007, 0, &option), SdoStatus::done);
+  EXPECT_EQ(option, 1u);                                           // as shipped: a fault
+  EXPECT_EQ(bench.write(5, 0x6007, 0, 4, 2), SdoStatus::aborted);  // manufacturer / reserved
+  ASSERT_EQ(bench.write(5, 0x6007, 0, 3, 2), SdoStatus::done);
+  ASSERT_EQ(bench.read(5, 0x6007, 0, &option), SdoStatus::done);
+  EXPECT_EQ(option, 3u);
+  ASSERT_EQ(bench.write(5, 0x1016, 1, consumer_heartbeat_entry(0x7F, 50), 4), SdoStatus::done);
+  send_set_point(bench, 5, 150'000);
+  for (int i = 0; i < 10; ++i) {
+    bench.send(heartbeat_frame(0x7F, NmtState::operational));
+    bench.run_for(20 * ms);
+  }
+  ASSERT_EQ(bench.drive(5).drive_state(), DriveState::operation_enabled);
+  ASSERT_TRUE(bench.drive(5).moving());
+  bench.received.clear();
+  bench.run_for(51 * ms);
+  EXPECT_EQ(bench.drive(5).drive_state(), DriveState::quick_stop_active);
+  const auto emcys = bench.emcys(5);
+  ASSERT_EQ(emcys.size(), 1u);
+  EXPECT_EQ(emcys[0].error_code, emcy_code::heartbeat_error);
+  bench.run_for(500 * ms);
+  EXPECT_EQ(bench.drive(5).drive_state(), DriveState::switch_on_disabled);
+  EXPECT_FALSE(bench.drive(5).moving());
+}
+
+TEST(DriveSimulator, ThePositionWindowSaysWhenTheTargetIsReached) {
+  DriveConfig config = drive_config(5);
+  Bench bench({config});
+  ASSERT_NO_FATAL_FAILURE(bring_up(bench, 5));
+  std::uint32_t window = 1;
+  ASSERT_EQ(bench.read(5, 0x6067, 0, &window), SdoStatus::done);
+  EXPECT_EQ(window, 0u);
+  ASSERT_EQ(bench.write(5, 0x6067, 0, 25, 4), SdoStatus::done);
+  bench.drive(5).raise_following_error(20);  // 20 counts short, under the following error window
+  send_set_point(bench, 5, 1'000);
+  bench.run_for(500 * ms);
+  ASSERT_FALSE(bench.drive(5).moving());
+  EXPECT_TRUE(bench.drive(5).statusword() & statusword::target_reached);  // 20 counts off, window 25
+  ASSERT_EQ(bench.write(5, 0x6067, 0, 10, 4), SdoStatus::done);
+  EXPECT_FALSE(bench.drive(5).statusword() & statusword::target_reached);
 }
 
 // ---------------------------------------------------------------------------------------------

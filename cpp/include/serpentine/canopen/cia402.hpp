@@ -286,7 +286,10 @@ inline constexpr std::uint16_t profile_velocity = 0x6081;
 inline constexpr std::uint16_t profile_acceleration = 0x6083;
 inline constexpr std::uint16_t profile_deceleration = 0x6084;
 inline constexpr std::uint16_t error_code = 0x603F;
+inline constexpr std::uint16_t abort_connection_option_code = 0x6007;
 inline constexpr std::uint16_t quick_stop_option_code = 0x605A;
+inline constexpr std::uint16_t position_window = 0x6067;
+inline constexpr std::uint16_t velocity_actual = 0x606C;
 inline constexpr std::uint16_t quick_stop_deceleration = 0x6085;
 inline constexpr std::uint16_t supported_drive_modes = 0x6502;
 }  // namespace object

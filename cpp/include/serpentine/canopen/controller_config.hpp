@@ -42,7 +42,12 @@ struct ControllerConfig {
   std::int64_t mode_timeout_ns = 1'000'000'000;       ///< 0x6061 polled until it shows mode 1
   std::uint16_t quick_stop_option = 2;                ///< 0x605A: quick stop ramp, then disabled
   double quick_stop_deceleration_factor = 2.0;        ///< 0x6085 = this x the max acceleration
-  std::vector<DriveSetup> drives;                     ///< per node; others: default PDOs, probed
+  /// 0x6007, what a drive does when it loses us (our heartbeat, CiA 402): 0 nothing, 1 fault,
+  /// 2 disable voltage, 3 quick stop. Quick stop: the arm ramps down with 0x6085 and holds,
+  /// the same reaction the controller itself gives to a fault (DESIGN.md §5).
+  std::int16_t abort_connection_option = 3;
+  // 0x6067 (position window) is target_window: the drive's target reached then means ours.
+  std::vector<DriveSetup> drives;  ///< per node; others: default PDOs, probed
 
   /// Empty when usable, else what is wrong.
   std::string validation_error() const {
@@ -61,6 +66,10 @@ struct ControllerConfig {
     if (target_window < 0 || start_window < 0) return bad("windows", "expected >= 0 counts");
     if (!(approach_speed_fraction > 0 && approach_speed_fraction <= 1))
       return bad("approach_speed_fraction", "expected 0 < f <= 1");
+    if (abort_connection_option < 0 || abort_connection_option > 3)
+      return bad("abort_connection_option",
+                 "expected 0 (no action), 1 (fault), 2 (disable voltage) or 3 (quick stop), got " +
+                     std::to_string(abort_connection_option));
     if (!(quick_stop_deceleration_factor >= 1 && quick_stop_deceleration_factor <= 100))
       return bad("quick_stop_deceleration_factor", "expected 1 .. 100");
     for (const DriveSetup& d : drives) {

@@ -175,7 +175,7 @@ class DriveSimulator {
       word |= statusword::voltage_enabled;
     const bool still = !moving_;
     const bool at_target =
-        std::abs(static_cast<std::int64_t>(position_actual()) - active_target_) <= config_.position_window;
+        std::abs(static_cast<std::int64_t>(position_actual()) - active_target_) <= position_window_;
     if (halted_ ? still : still && at_target) word |= statusword::target_reached;
     if (internal_limit_) word |= statusword::internal_limit_active;
     // In CSP bit 12 says the drive follows the command value.
@@ -365,6 +365,8 @@ class DriveSimulator {
   std::array<Consumer, 4> consumers_{};
   DrivePdoSet pdos_;
   std::int16_t quick_stop_option_ = 2;
+  std::int16_t abort_connection_option_ = 1;  // 0x6007: a fault when the host's heartbeat is lost
+  std::uint32_t position_window_ = 0;         // 0x6067
   std::uint32_t quick_stop_deceleration_ = 0;
   std::uint16_t error_code_ = 0;
   std::uint16_t controlword_ = 0;

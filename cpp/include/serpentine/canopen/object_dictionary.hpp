@@ -75,6 +75,8 @@ inline const char* object_name(std::uint16_t index) noexcept {
       return "identity";
     case 0x603F:
       return "error code";
+    case 0x6007:
+      return "abort connection option code";
     case 0x6040:
       return "controlword";
     case 0x6041:
@@ -87,6 +89,10 @@ inline const char* object_name(std::uint16_t index) noexcept {
       return "modes of operation display";
     case 0x6064:
       return "position actual value";
+    case 0x6067:
+      return "position window";
+    case 0x606C:
+      return "velocity actual value";
     case 0x607A:
       return "target position";
     case 0x607D:

@@ -61,6 +61,9 @@ inline void Controller::begin_configuring(std::int64_t now_ns) noexcept {
         static_cast<double>(limits.max_acceleration[a]) * config_.quick_stop_deceleration_factor;
     add_optional(a, object::quick_stop_deceleration, 0,
                  u32(std::min<double>(quick, std::numeric_limits<std::uint32_t>::max())), 4);
+    add_optional(a, object::abort_connection_option_code, 0,
+                 static_cast<std::uint16_t>(config_.abort_connection_option), 2);
+    add_optional(a, object::position_window, 0, u32(config_.target_window), 4);
     x.consumer_count = x.consumer_sub = x.consumer_free = 0;
     if (!add_optional(a, object::consumer_heartbeat_time, 0, 0, 1, JobCheck::consumer_count, true))
       finish_heartbeat_jobs(a);

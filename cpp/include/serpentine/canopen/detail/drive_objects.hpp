@@ -31,6 +31,7 @@ inline constexpr ObjectEntry drive_objects[] = {
     {0x1018, 1, 4, Access::read_only},  {0x1018, 2, 4, Access::read_only},   // vendor-ID, product code
     {0x1018, 3, 4, Access::read_only},  {0x1018, 4, 4, Access::read_only},   // revision, serial number
     {0x603F, 0, 2, Access::read_only},                                       // error code (the last fault's)
+    {0x6007, 0, 2, Access::read_write},                                      // abort connection option code
     {0x6040, 0, 2, Access::read_write},                                      // controlword
     {0x6041, 0, 2, Access::read_only},                                       // statusword
     {0x605A, 0, 2, Access::read_write},                                      // quick stop option code
@@ -38,6 +39,7 @@ inline constexpr ObjectEntry drive_objects[] = {
     {0x6061, 0, 1, Access::read_only},                                       // modes of operation display
     {0x6064, 0, 4, Access::read_only},                                       // position actual value
     {0x6065, 0, 4, Access::read_write},                                      // following error window
+    {0x6067, 0, 4, Access::read_write},                                      // position window
     {0x607A, 0, 4, Access::read_write},                                      // target position
     {0x607D, 0, 1, Access::read_only},   // software position limit: number of entries
     {0x607D, 1, 4, Access::read_write},  // min position limit

@@ -47,6 +47,8 @@ inline void DriveSimulator::reset_application() noexcept {
   error_register_ = 0;
   error_code_ = 0;
   quick_stop_option_ = 2;
+  abort_connection_option_ = 1;
+  position_window_ = config_.position_window;
   quick_stop_deceleration_ = config_.quick_stop_deceleration;
   // CiA 402 transitions 0 and 1 are immediate: the simulator has nothing to initialise.
   state_ = DriveState::switch_on_disabled;
@@ -111,9 +113,14 @@ inline void DriveSimulator::consume_heartbeat(std::int64_t now_ns) noexcept {
     lost = true;
   }
   if (!lost) return;
-  if (state_ == DriveState::operation_enabled || state_ == DriveState::quick_stop_active) {
+  const bool enabled = state_ == DriveState::operation_enabled || state_ == DriveState::quick_stop_active;
+  if (enabled && abort_connection_option_ == 1) {
     enter_fault(now_ns, emcy_code::heartbeat_error);
   } else {
+    // 0x6007 = 2 / 3: the device control command, as if from the lost host (CiA 402); the
+    // error is still told.
+    if (enabled && abort_connection_option_ == 2) apply_controlword(controlword::disable_voltage, now_ns);
+    if (enabled && abort_connection_option_ == 3) apply_controlword(controlword::quick_stop, now_ns);
     send_emcy(emcy_code::heartbeat_error, error_register_ | error_register_bits(emcy_code::heartbeat_error),
               now_ns);
   }

@@ -161,6 +161,8 @@ inline std::uint32_t DriveSimulator::read_object(std::uint16_t index, std::uint8
       return error_code_;
     case 0x6040:
       return controlword_;
+    case 0x6007:
+      return static_cast<std::uint16_t>(abort_connection_option_);
     case 0x605A:
       return static_cast<std::uint16_t>(quick_stop_option_);
     case 0x6085:
@@ -181,6 +183,8 @@ inline std::uint32_t DriveSimulator::read_object(std::uint16_t index, std::uint8
       return static_cast<std::uint32_t>(position_actual());
     case 0x6065:
       return following_error_window_;
+    case 0x6067:
+      return position_window_;
     case 0x607A:
       return static_cast<std::uint32_t>(target_position_);
     case 0x607D:
@@ -231,6 +235,11 @@ inline std::uint32_t DriveSimulator::write_object(std::uint16_t index, std::uint
       if (value != 1 && value != 2) return sdo_abort::value_range;
       quick_stop_option_ = static_cast<std::int16_t>(value);
       return 0;
+    case 0x6007:
+      // 0 no action, 1 fault, 2 disable voltage, 3 quick stop; manufacturer codes (< 0) are not simulated.
+      if (value < 0 || value > 3) return sdo_abort::value_range;
+      abort_connection_option_ = static_cast<std::int16_t>(value);
+      return 0;
     case 0x6085:
       if (raw == 0) return sdo_abort::value_too_low;
       quick_stop_deceleration_ = raw;
@@ -269,6 +278,9 @@ inline std::uint32_t DriveSimulator::write_object(std::uint16_t index, std::uint
       return 0;
     case 0x6065:
       following_error_window_ = raw;
+      return 0;
+    case 0x6067:
+      position_window_ = raw;
       return 0;
     case 0x607A:
       if (value < min_position_limit_) return sdo_abort::value_too_low;
