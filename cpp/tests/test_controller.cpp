@@ -901,6 +901,49 @@ std::string sent_sdo_objects(const Bench& bench, std::uint8_t node) {
 
 }  // namespace
 
+TEST(FaultReaction, AnAxisStillMovingAfterItsDriveIsDisabledIsNotStandingStill) {
+  // The quick stop takes every drive to switch on disabled; one axis keeps moving (a cable arm
+  // sagging with its power stage off), 2000 counts/s for 400 ms. The state says standstill; the
+  // position between TPDOs says otherwise until the axis comes to rest.
+  const Plan& plan = plan5();
+  Bench bench(plan);
+  std::int64_t stopped_ns = -1, still_ns = -1;
+  bool all_still_while_coasting = false;
+  bench.every_cycle = [&] {
+    if (stopped_ns < 0 && bench.controller.step() == 1 &&
+        bench.controller.phase() == ControllerPhase::moving) {
+      stopped_ns = bench.now;
+      bench.net[2].receive(rpdo1_frame(bench.net[2].node_id(), controlword::quick_stop,
+                                       static_cast<std::int32_t>(plan.target(1, 2))),
+                           bench.now);  // its drive stops first, then the controller sees a fault
+    }
+    if (stopped_ns < 0) return;
+    const std::int64_t coasting = std::min<std::int64_t>(bench.now - stopped_ns, 400 * ms);
+    bench.net[2].raise_following_error(static_cast<std::int32_t>(-2000 * coasting / 1'000'000'000));
+    if (bench.controller.standstill_confirmed() && still_ns < 0) still_ns = bench.now;
+    if (bench.now - stopped_ns < 400 * ms && bench.controller.phase() == ControllerPhase::stopping &&
+        bench.controller.axes_standing_still() == bench.controller.axes())
+      all_still_while_coasting = true;
+  };
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  ASSERT_GE(stopped_ns, 0);
+  EXPECT_FALSE(all_still_while_coasting);
+  EXPECT_TRUE(bench.controller.standstill_confirmed()) << bench.fault_text();
+  EXPECT_GE(still_ns - stopped_ns, 400 * ms);
+  EXPECT_LE(still_ns - stopped_ns, 450 * ms);  // two TPDOs after it came to rest
+}
+
+TEST(ControllerConfig, AStandstillVelocityMustBeFiniteAndNotNegative) {
+  ControllerConfig config;
+  config.standstill_velocity = -1;
+  EXPECT_NE(config.validation_error().find("standstill_velocity"), std::string::npos);
+  config.standstill_velocity = 0;
+  EXPECT_EQ(config.validation_error(), "");
+  config.abort_connection_option = 4;
+  EXPECT_NE(config.validation_error().find("abort_connection_option: expected 0 (no action)"),
+            std::string::npos);
+}
+
 TEST(BringUp, ADriveLackingOptionalObjectsRunsAndTheSkipsAreNoted) {
   const Plan& plan = plan5();
   std::vector<DriveConfig> drives = drive_configs(plan);

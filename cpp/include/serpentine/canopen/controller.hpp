@@ -48,9 +48,11 @@
 // A drive whose heartbeat says it is not operational ignores RPDO1: it gets the same controlword
 // by SDO download to 0x6040 (after an NMT "enter pre-operational" to it if it is stopped), and
 // its standstill is read by SDO (0x6041, 0x6064). The controller then waits until every axis
-// reports standstill in what it observed after the reaction (out of operation enabled / quick
-// stop active, or an unchanged position in two TPDOs or two SDO reads, or halted with bit 10),
-// or rebooted (a boot-up: power stage off), or `stop_timeout_ns` passes. A drive that sent an
+// reports standstill in what it observed after the reaction: its state says so (out of operation
+// enabled / quick stop active, or halted with bit 10, or quick stop active for two intervals) AND
+// its velocity, the change of 0x6064 between two TPDOs or two SDO reads over the time between
+// them, is at most `standstill_velocity` (a disabled drive may still coast, an arm sag), or it
+// rebooted (a boot-up: power stage off), or `stop_timeout_ns` passes. A drive that sent an
 // EMCY is asked for 0x1001 and 0x603F meanwhile, and the answers go to the observer as notes. Before NMT
 // start nothing can move, so the reaction is none. If the bus cannot carry the reaction (TX full, bus-off)
 // the drives' own heartbeat consumers (0x1016, `drive_consumer_ms`) stop them when our heartbeat stops.
@@ -60,6 +62,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -320,13 +323,15 @@ class Controller {
     std::uint32_t velocity = 0, acceleration = 0, deceleration = 0;
     // fault reaction
     bool still = false;
-    int unchanged = 0;
+    int quiet = 0;  // consecutive TPDO intervals at most standstill_velocity
+    std::int64_t previous_tpdo_ns = 0;
     // ... by SDO, for a drive that is not operational (it ignores RPDO1)
     bool sdo_reaction = false, reacted = false, polled_status = false, polled_position = false;
     bool have_polled = false;
     std::uint16_t polled_statusword = 0;
     std::int32_t polled_position_value = 0, last_polled_position = 0;
-    int polled_unchanged = 0;
+    int polled_quiet = 0;
+    std::int64_t polled_ns = 0, last_polled_ns = 0;
     std::int64_t poll_due_ns = 0;
     // bring-up
     bool has_deceleration = true;  // 0x6084 (some drives use 0x6083 for both ramps)
@@ -421,7 +426,8 @@ class Controller {
   void rebooted_while_stopping(int a) noexcept;
   void begin_sdo_reaction(int a) noexcept;
   void add_poll(int a) noexcept;
-  static bool stands_still(std::uint16_t word, int unchanged, bool halt) noexcept;
+  static bool stands_still(std::uint16_t word, int quiet, bool halt) noexcept;
+  bool slow(std::int32_t from, std::int32_t to, std::int64_t interval_ns) const noexcept;
   void tick_sdo_reaction(int a, bool halt, std::int64_t now_ns) noexcept;
   void diagnose_emcy(int a, std::int64_t now_ns) noexcept;
   void tick_stopping(std::int64_t now_ns) noexcept;

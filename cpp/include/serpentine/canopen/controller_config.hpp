@@ -32,16 +32,20 @@ struct ControllerConfig {
   std::int64_t tx_deadline_ns = 50'000'000;           ///< ENOBUFS retried this long
   std::int64_t stop_timeout_ns = 1'000'000'000;       ///< standstill after a fault confirmed within
   std::int64_t record_timeout_ns = 10'000'000'000;    ///< hold_after_step: step_recorded within
-  std::int32_t target_window = 10;                    ///< counts: |actual - target| for done
-  std::int32_t start_window = 10;                     ///< counts: the drives must be this near step 0
-  bool approach_start = false;                        ///< move to step 0 instead of requiring it
-  double approach_speed_fraction = 0.25;              ///< of the drive limits, for that move
-  bool hold_after_step = false;                       ///< wait for step_recorded(k) before step k+1
-  bool disarm_at_end = true;                          ///< 0x1016:n = 0 and NMT pre-op when done
-  int last_step = -1;                                 ///< run steps 0..last_step (-1: all)
-  std::int64_t mode_timeout_ns = 1'000'000'000;       ///< 0x6061 polled until it shows mode 1
-  std::uint16_t quick_stop_option = 2;                ///< 0x605A: quick stop ramp, then disabled
-  double quick_stop_deceleration_factor = 2.0;        ///< 0x6085 = this x the max acceleration
+  /// counts/s: after a fault an axis stands still only when it moves at most this (the change of
+  /// 0x6064 between two TPDOs), whatever its state says. 200 = 2 counts per 10 ms SYNC period,
+  /// an encoder's jitter at rest.
+  double standstill_velocity = 200;
+  std::int32_t target_window = 10;               ///< counts: |actual - target| for done
+  std::int32_t start_window = 10;                ///< counts: the drives must be this near step 0
+  bool approach_start = false;                   ///< move to step 0 instead of requiring it
+  double approach_speed_fraction = 0.25;         ///< of the drive limits, for that move
+  bool hold_after_step = false;                  ///< wait for step_recorded(k) before step k+1
+  bool disarm_at_end = true;                     ///< 0x1016:n = 0 and NMT pre-op when done
+  int last_step = -1;                            ///< run steps 0..last_step (-1: all)
+  std::int64_t mode_timeout_ns = 1'000'000'000;  ///< 0x6061 polled until it shows mode 1
+  std::uint16_t quick_stop_option = 2;           ///< 0x605A: quick stop ramp, then disabled
+  double quick_stop_deceleration_factor = 2.0;   ///< 0x6085 = this x the max acceleration
   /// 0x6007, what a drive does when it loses us (our heartbeat, CiA 402): 0 nothing, 1 fault,
   /// 2 disable voltage, 3 quick stop. Quick stop: the arm ramps down with 0x6085 and holds,
   /// the same reaction the controller itself gives to a fault (DESIGN.md §5).
@@ -63,6 +67,8 @@ struct ControllerConfig {
       if (t <= 0) return bad("timeouts", "expected > 0");
     if (pdo_timeout_ns <= sync_period_ns) return bad("pdo_timeout_ns", "expected more than one SYNC period");
     if (step_margin_ns < 0 || !(step_margin_fraction >= 0)) return bad("step margin", "expected >= 0");
+    if (!(standstill_velocity >= 0 && standstill_velocity < 1e9))
+      return bad("standstill_velocity", "expected a finite velocity >= 0 counts/s");
     if (target_window < 0 || start_window < 0) return bad("windows", "expected >= 0 counts");
     if (!(approach_speed_fraction > 0 && approach_speed_fraction <= 1))
       return bad("approach_speed_fraction", "expected 0 < f <= 1");

@@ -29,7 +29,7 @@ inline void Controller::fail(Fault f, std::int64_t now_ns) noexcept {
     x.job_issued = false;
     x.sdo.reset();
     x.still = false;
-    x.unchanged = 0;
+    x.quiet = 0;
     x.enabled = false;
   }
   if (observer_) observer_->fault_raised(fault_);
@@ -80,25 +80,37 @@ inline void Controller::add_poll(int a) noexcept {
   add_job(a, object::position_actual, 0, 0, 4, JobCheck::poll_position, true);
 }
 
-// Standstill as observed after the reaction, from a statusword and a position (and the
-// previous position of the same source).
-inline bool Controller::stands_still(std::uint16_t word, int unchanged, bool halt) noexcept {
+// Standstill as observed after the reaction: what the state says, from a statusword, and
+// `quiet`, how many intervals in a row (two TPDOs, two SDO reads) the axis moved at most
+// `standstill_velocity`. The state alone is not enough: a drive out of operation enabled has
+// its power stage off and its axis may still coast.
+inline bool Controller::stands_still(std::uint16_t word, int quiet, bool halt) noexcept {
   const DriveState state = decode_statusword(word);
   const bool enabled = state == DriveState::operation_enabled || state == DriveState::quick_stop_active;
-  if (!enabled) return true;
-  if (halt) return (word & statusword::target_reached) && unchanged >= 1;
-  return unchanged >= 2;
+  if (!enabled) return quiet >= 1;
+  if (halt) return (word & statusword::target_reached) && quiet >= 1;
+  return quiet >= 2;
+}
+
+// Whether a change of position over an interval is a velocity of at most standstill_velocity.
+inline bool Controller::slow(std::int32_t from, std::int32_t to, std::int64_t interval_ns) const noexcept {
+  const double change = std::abs(static_cast<double>(to) - static_cast<double>(from));
+  if (interval_ns <= 0) return change == 0;
+  return change <= config_.standstill_velocity * (static_cast<double>(interval_ns) * 1e-9);
 }
 
 inline void Controller::tick_sdo_reaction(int a, bool halt, std::int64_t now_ns) noexcept {
   AxisState& x = axes_[a];
   if (x.job_next >= x.job_count && !x.job_issued) {
     if (x.reacted && x.polled_status && x.polled_position) {
-      x.polled_unchanged =
-          x.have_polled && x.last_polled_position == x.polled_position_value ? x.polled_unchanged + 1 : 0;
+      x.polled_quiet = x.have_polled && slow(x.last_polled_position, x.polled_position_value,
+                                             x.polled_ns - x.last_polled_ns)
+                           ? x.polled_quiet + 1
+                           : 0;
       x.have_polled = true;
       x.last_polled_position = x.polled_position_value;
-      x.still = stands_still(x.polled_statusword, x.polled_unchanged, halt);
+      x.last_polled_ns = x.polled_ns;
+      x.still = stands_still(x.polled_statusword, x.polled_quiet, halt);
       x.polled_status = x.polled_position = false;
       x.poll_due_ns = now_ns + config_.sync_period_ns;  // positions compared a SYNC period apart
     }
@@ -138,8 +150,10 @@ inline void Controller::tick_stopping(std::int64_t now_ns) noexcept {
           (nmt == NmtState::pre_operational || nmt == NmtState::stopped))
         begin_sdo_reaction(a);  // it ignores the RPDO1 reaction
       if (evidence(x)) {        // a TPDO1 answering a SYNC after the RPDO1 reaction
-        x.unchanged = x.have_previous && x.previous_position == x.position ? x.unchanged + 1 : 0;
-        x.still = stands_still(x.statusword, x.unchanged, halt);
+        x.quiet = x.have_previous && slow(x.previous_position, x.position, x.tpdo_ns - x.previous_tpdo_ns)
+                      ? x.quiet + 1
+                      : 0;
+        x.still = stands_still(x.statusword, x.quiet, halt);
       }
       if (x.sdo_reaction && !x.still) tick_sdo_reaction(a, halt, now_ns);
       if (x.still && x.sdo_reaction) {

@@ -262,6 +262,7 @@ inline void Controller::on_tpdo1(int a, const CanFrame& frame, std::int64_t now_
   AxisState& x = axes_[a];
   x.previous_position = x.position;
   x.have_previous = x.have_tpdo;
+  x.previous_tpdo_ns = x.tpdo_ns;
   x.statusword = feedback.statusword;
   x.position = feedback.position_actual;
   x.have_tpdo = true;

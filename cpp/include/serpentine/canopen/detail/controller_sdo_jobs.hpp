@@ -197,6 +197,7 @@ inline void Controller::job_done(int a, const SdoJob& job, std::uint32_t value,
     case JobCheck::poll_position:
       x.polled_position_value = static_cast<std::int32_t>(value);
       x.polled_position = true;
+      x.polled_ns = now_ns;
       break;
     case JobCheck::probe:
       break;
