@@ -337,6 +337,8 @@ TEST(Controller, BringUpSendsTheDesignSequence) {
       sdo4(0x6084, 0, plan.limits.max_acceleration[0]),
       make_frame(0x601, {0x2B, 0x5A, 0x60, 0x00, 0x02, 0x00, 0, 0}),  // quick stop option 2
       sdo4(0x6085, 0, 2 * plan.limits.max_acceleration[0]),
+      make_frame(0x601, {0x2B, 0x07, 0x60, 0x00, 0x03, 0x00, 0, 0}),  // abort connection: quick stop
+      sdo4(0x6067, 0, ControllerConfig{}.target_window),              // position window
       up(0x1016, 0),
       up(0x1016, 1),
       up(0x1016, 2),                                                        // a free consumer entry
@@ -476,10 +478,11 @@ TEST(Controller, TransientEnobufsIsRetriedAndPersistentEnobufsIsAFault) {
     ASSERT_EQ(bench.run(), ControllerStatus::stopped);
     EXPECT_EQ(bench.controller.fault().kind, FaultClass::tx_queue_full) << bench.fault_text();
     EXPECT_NE(bench.fault_text().find("ENOBUFS"), std::string::npos);
-    // Nothing reaches the drives any more: their heartbeat consumers stop them.
+    // Nothing reaches the drives any more: their heartbeat consumers stop them, by the quick
+    // stop the bring-up wrote to 0x6007.
     bench.idle_drives(1000);
     for (std::size_t a = 0; a < bench.net.size(); ++a)
-      EXPECT_EQ(bench.net[a].drive_state(), DriveState::fault);
+      EXPECT_EQ(bench.net[a].drive_state(), DriveState::switch_on_disabled);
     EXPECT_TRUE(bench.all_still());
   }
 }
@@ -898,10 +901,53 @@ std::string sent_sdo_objects(const Bench& bench, std::uint8_t node) {
 
 }  // namespace
 
+TEST(FaultReaction, AnAxisStillMovingAfterItsDriveIsDisabledIsNotStandingStill) {
+  // The quick stop takes every drive to switch on disabled; one axis keeps moving (a cable arm
+  // sagging with its power stage off), 2000 counts/s for 400 ms. The state says standstill; the
+  // position between TPDOs says otherwise until the axis comes to rest.
+  const Plan& plan = plan5();
+  Bench bench(plan);
+  std::int64_t stopped_ns = -1, still_ns = -1;
+  bool all_still_while_coasting = false;
+  bench.every_cycle = [&] {
+    if (stopped_ns < 0 && bench.controller.step() == 1 &&
+        bench.controller.phase() == ControllerPhase::moving) {
+      stopped_ns = bench.now;
+      bench.net[2].receive(rpdo1_frame(bench.net[2].node_id(), controlword::quick_stop,
+                                       static_cast<std::int32_t>(plan.target(1, 2))),
+                           bench.now);  // its drive stops first, then the controller sees a fault
+    }
+    if (stopped_ns < 0) return;
+    const std::int64_t coasting = std::min<std::int64_t>(bench.now - stopped_ns, 400 * ms);
+    bench.net[2].raise_following_error(static_cast<std::int32_t>(-2000 * coasting / 1'000'000'000));
+    if (bench.controller.standstill_confirmed() && still_ns < 0) still_ns = bench.now;
+    if (bench.now - stopped_ns < 400 * ms && bench.controller.phase() == ControllerPhase::stopping &&
+        bench.controller.axes_standing_still() == bench.controller.axes())
+      all_still_while_coasting = true;
+  };
+  ASSERT_EQ(bench.run(), ControllerStatus::stopped);
+  ASSERT_GE(stopped_ns, 0);
+  EXPECT_FALSE(all_still_while_coasting);
+  EXPECT_TRUE(bench.controller.standstill_confirmed()) << bench.fault_text();
+  EXPECT_GE(still_ns - stopped_ns, 400 * ms);
+  EXPECT_LE(still_ns - stopped_ns, 450 * ms);  // two TPDOs after it came to rest
+}
+
+TEST(ControllerConfig, AStandstillVelocityMustBeFiniteAndNotNegative) {
+  ControllerConfig config;
+  config.standstill_velocity = -1;
+  EXPECT_NE(config.validation_error().find("standstill_velocity"), std::string::npos);
+  config.standstill_velocity = 0;
+  EXPECT_EQ(config.validation_error(), "");
+  config.abort_connection_option = 4;
+  EXPECT_NE(config.validation_error().find("abort_connection_option: expected 0 (no action)"),
+            std::string::npos);
+}
+
 TEST(BringUp, ADriveLackingOptionalObjectsRunsAndTheSkipsAreNoted) {
   const Plan& plan = plan5();
   std::vector<DriveConfig> drives = drive_configs(plan);
-  drives[2].absent_objects = {0x607F, 0x605A, 0x6084, 0x1016, 0x6085};
+  drives[2].absent_objects = {0x607F, 0x605A, 0x6084, 0x1016, 0x6085, 0x6007, 0x6067};
   ControllerConfig config;
   config.last_step = 2;
   Bench bench(plan, config, drives);
@@ -912,6 +958,9 @@ TEST(BringUp, ADriveLackingOptionalObjectsRunsAndTheSkipsAreNoted) {
       << notes;
   EXPECT_NE(notes.find("0x605A:00 (quick stop option code)"), std::string::npos) << notes;
   EXPECT_NE(notes.find("node 3 (axis 2) has no 0x1016:00"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("node 3 (axis 2) has no 0x6007:00 (abort connection option code)"), std::string::npos)
+      << notes;
+  EXPECT_NE(notes.find("node 3 (axis 2) has no 0x6067:00 (position window)"), std::string::npos) << notes;
   // No 0x6084 in the steps for that drive, and no consumer entry to switch off at the end.
   const std::string objects = sent_sdo_objects(bench, 3);
   EXPECT_EQ(objects.find("6084:00", objects.rfind("1017:00 ")), std::string::npos) << objects;
