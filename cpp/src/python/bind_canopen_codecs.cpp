@@ -222,9 +222,6 @@ void bind_codecs(py::module_& m) {
       "emcy_code_message",
       [](long long code) { return std::string(co::emcy_code_message(u16_of("code", code))); },
       py::arg("code"), "An EMCY error code in words: the exact code when well known, else its class.");
-  m.def(
-      "error_register_bits", [](long long code) { return co::error_register_bits(u16_of("code", code)); },
-      py::arg("code"), "The error register (0x1001) bits an error of this code sets.");
   m.def("drive_state_name", &co::drive_state_name, py::arg("state"), "'operation enabled', 'fault', ...");
   m.def("nmt_state_name", &co::nmt_state_name, py::arg("state"), "'operational', 'pre-operational', ...");
   m.def("nmt_command_name", &co::nmt_command_name, py::arg("command"), "'start remote node', ...");

@@ -152,7 +152,6 @@ void bind_controller(py::module_& m) {
       .value("closed", co::BusEvent::closed)
       .value("io_error", co::BusEvent::io_error)
       .value("other", co::BusEvent::other);
-  m.def("bus_event_name", &co::bus_event_name, py::arg("event"));
   m.def("bus_event_is_fatal", &co::bus_event_is_fatal, py::arg("event"), "Whether the event stops the arm.");
 
   py::enum_<co::ControllerPhase>(m, "ControllerPhase", "Where the controller is in a run.")

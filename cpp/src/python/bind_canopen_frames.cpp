@@ -53,8 +53,6 @@ void bind_frames(py::module_& m) {
   m.def(
       "classify", [](long long id) { return co::classify(checked<std::uint32_t>("id", id, 0, u32_max)); },
       py::arg("id"), "What a received id is: function (id >> 7) and node (the low 7 bits).");
-  m.def("cob_function_name", &co::cob_function_name, py::arg("function"),
-        "Short name of a COB function: 'NMT', 'SYNC', 'EMCY', 'TPDO1', 'SDO tx', 'heartbeat', ...");
 
   // --- candump text -----------------------------------------------------------------------------------
   m.def(

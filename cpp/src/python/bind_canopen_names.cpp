@@ -1,6 +1,6 @@
 // serpentine._core.canopen, part: the enums and constants of CANopen (COB functions, NMT, CiA 402 states,
-// candump parse errors, simulator answers) and the object, statusword, controlword, EMCY and SDO
-// abort tables (docs/design.md §5). Registered first: later signatures name these types.
+// candump parse errors, simulator answers) and the object, statusword and SDO abort tables
+// (docs/design.md §5). Registered first: later signatures name these types.
 
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
@@ -91,12 +91,6 @@ void bind_names(py::module_& m) {
       .value("queue_full", co::TxStatus::queue_full, "ENOBUFS: nothing was sent, try again later");
 
   // --- constants ----------------------------------------------------------------------------------
-  m.attr("MAX_STANDARD_ID") = co::max_standard_id;
-  m.attr("MAX_NODE_ID") = co::max_node_id;
-  m.attr("RPDO1_LENGTH") = co::rpdo1_length;
-  m.attr("TPDO1_LENGTH") = co::tpdo1_length;
-  m.attr("OUTBOX_CAPACITY") = co::DriveSimulator::outbox_capacity;
-  m.attr("SDO_DEFAULT_TIMEOUT_NS") = co::SdoClient::default_timeout_ns;
   {
     namespace o = co::object;
     py::dict objects;
@@ -134,45 +128,6 @@ void bind_names(py::module_& m) {
     status["set_point_acknowledge"] = s::set_point_acknowledge;
     status["following_error"] = s::following_error;
     m.attr("STATUSWORD") = status;
-
-    namespace c = co::controlword;
-    py::dict control;
-    control["switch_on_bit"] = c::switch_on_bit;
-    control["enable_voltage_bit"] = c::enable_voltage_bit;
-    control["quick_stop_bit"] = c::quick_stop_bit;
-    control["enable_operation_bit"] = c::enable_operation_bit;
-    control["new_set_point"] = c::new_set_point;
-    control["change_set_immediately"] = c::change_set_immediately;
-    control["relative"] = c::relative;
-    control["fault_reset_bit"] = c::fault_reset_bit;
-    control["halt"] = c::halt;
-    control["shutdown"] = c::shutdown;
-    control["switch_on"] = c::switch_on;
-    control["enable_operation"] = c::enable_operation;
-    control["disable_voltage"] = c::disable_voltage;
-    control["quick_stop"] = c::quick_stop;
-    control["fault_reset"] = c::fault_reset;
-    m.attr("CONTROLWORD") = control;
-
-    namespace e = co::emcy_code;
-    py::dict emcy;
-    emcy["error_reset"] = e::error_reset;
-    emcy["generic"] = e::generic;
-    emcy["continuous_over_current"] = e::continuous_over_current;
-    emcy["short_circuit"] = e::short_circuit;
-    emcy["dc_link_over_voltage"] = e::dc_link_over_voltage;
-    emcy["dc_link_under_voltage"] = e::dc_link_under_voltage;
-    emcy["can_overrun"] = e::can_overrun;
-    emcy["can_error_passive"] = e::can_error_passive;
-    emcy["heartbeat_error"] = e::heartbeat_error;
-    emcy["recovered_from_bus_off"] = e::recovered_from_bus_off;
-    emcy["can_id_collision"] = e::can_id_collision;
-    emcy["pdo_length_error"] = e::pdo_length_error;
-    emcy["pdo_length_exceeded"] = e::pdo_length_exceeded;
-    emcy["rpdo_timeout"] = e::rpdo_timeout;
-    emcy["following_error"] = e::following_error;
-    emcy["reference_limit"] = e::reference_limit;
-    m.attr("EMCY_CODE") = emcy;
 
     namespace a = co::sdo_abort;
     py::dict aborts;

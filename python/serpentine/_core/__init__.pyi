@@ -2,13 +2,14 @@
 The compiled C++ core of serpentine. Use the Python package, not this module.
 """
 from __future__ import annotations
+import collections.abc
 import numpy
 import numpy.typing
 import typing
 from . import encoders
 from . import canopen
 from . import history
-__all__: list[str] = ['FollowCursor', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'Planner', 'Status', 'StepResult', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'history', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'plan_manipulator_keys', 'plan_manipulator_value', 'plan_steps', 'profile_durations', 'reach_excess', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'tip_jacobian', 'trapezoid_position']
+__all__: list[str] = ['AxisBinding', 'Command', 'ENCODER_COUNTS', 'FollowCursor', 'GamepadMap', 'GamepadState', 'InputLogError', 'InputLogReader', 'LARGEST_NODE_ID', 'MAX_COUNTS_PER_REV', 'MAX_PLAN_STEPS', 'MAX_SECTIONS', 'Model', 'PeriodResult', 'Planner', 'SetpointStream', 'Status', 'StepResult', 'TeleopExecutor', 'TeleopRates', 'arrangement_targets', 'axis_counts', 'axis_position_range', 'bend_angles', 'build_model', 'build_model_file', 'cable_angles', 'cable_displacements', 'cable_jacobian', 'canopen', 'check_limits', 'counts_per_mm', 'description_keys', 'drive_limits', 'encoder_entry', 'encoders', 'excerpt', 'find_profile_ending_within', 'format_plan', 'forward_frames', 'forward_kinematics', 'gap_length_range', 'history', 'input_log_line', 'joints_to_angles', 'leg_step_slack', 'leg_steps', 'max_follow_steps', 'min_step', 'model_entries', 'model_toml', 'plan_manipulator', 'plan_manipulator_keys', 'plan_steps', 'profile_durations', 'reach_excess', 'read_input_log_file', 'read_input_log_text', 'read_model_file', 'read_model_toml', 'read_plan_text', 'rewrite_plan_text', 'software_position_limits', 'teleop_steer_angle', 'time_parametrise', 'tip_jacobian', 'trapezoid_position']
 class Model:
     """
     Immutable manipulator model of the C++ core (lengths mm, angles rad).
@@ -17,10 +18,6 @@ class Model:
     def prototype() -> Model:
         """
         The paper's 6 x 185 mm arm.
-        """
-    def __init__(self, lengths: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], angle_limits: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 2]"], total_bend_limit: typing.SupportsFloat | typing.SupportsIndex, cable_radius: typing.SupportsFloat | typing.SupportsIndex, disc_offset: typing.SupportsFloat | typing.SupportsIndex, cable_phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], rail_stroke: typing.SupportsFloat | typing.SupportsIndex, base_height: typing.SupportsFloat | typing.SupportsIndex, cable_lead: typing.SupportsFloat | typing.SupportsIndex, feed_lead: typing.SupportsFloat | typing.SupportsIndex, counts_per_rev: typing.SupportsFloat | typing.SupportsIndex, axis_direction: typing.Annotated[numpy.typing.ArrayLike, numpy.int32, "[m, 1]"], node_id: typing.Annotated[numpy.typing.ArrayLike, numpy.int32, "[m, 1]"]) -> None:
-        """
-        Build and validate a model; raises ValueError naming the field at fault.
         """
     @property
     def angle_limits(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
@@ -50,6 +47,26 @@ class Model:
     def disc_offset(self) -> float:
         ...
     @property
+    def encoder_axis(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]:
+        """
+        axis (0 yaw, 1 pitch) of every encoder of the chain
+        """
+    @property
+    def encoder_joint(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]:
+        """
+        joint 1..N of every encoder of the chain
+        """
+    @property
+    def encoder_period(self) -> float:
+        """
+        s
+        """
+    @property
+    def encoder_zero(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]:
+        """
+        raw reading of every encoder at zero angle
+        """
+    @property
     def feed_lead(self) -> float:
         ...
     @property
@@ -64,6 +81,16 @@ class Model:
     @property
     def sections(self) -> int:
         ...
+    @property
+    def speeds(self) -> tuple[float, float, float, float]:
+        """
+        (cable_max_velocity, cable_max_acceleration, feed_max_velocity, feed_max_acceleration), mm/s and mm/s^2
+        """
+    @property
+    def spi_frequency(self) -> float:
+        """
+        Hz
+        """
     @property
     def total_bend_limit(self) -> float:
         ...
@@ -271,6 +298,266 @@ class Planner:
     @property
     def tip_direction(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         ...
+class SetpointStream:
+    """
+    A set-point stream extended waypoint by waypoint (setpoint_stream.hpp).
+    """
+    def __init__(self, max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], period: typing.SupportsFloat | typing.SupportsIndex = 0.001, capacity: typing.SupportsInt | typing.SupportsIndex = 64, grid: typing.SupportsInt | typing.SupportsIndex = 16, margin: typing.SupportsFloat | typing.SupportsIndex = 0.97) -> None:
+        ...
+    def end(self) -> None:
+        ...
+    def halt(self) -> None:
+        ...
+    def next(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        """
+        Advances one period: (set-points counts, velocities counts/s).
+        """
+    def push(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> str:
+        """
+        Adds a waypoint; returns 'ok' or why not ('waypoint equals the last one', 'stream full: ...').
+        """
+    def resume(self) -> None:
+        ...
+    @property
+    def halted(self) -> bool:
+        ...
+    @property
+    def idle(self) -> bool:
+        ...
+    @property
+    def moving(self) -> bool:
+        ...
+    @property
+    def pending(self) -> int:
+        ...
+    @property
+    def rest_time(self) -> float:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+class InputLogError(ValueError):
+    pass
+class Command:
+    """
+    One sample of the operator's input (docs/design.md §5a).
+    """
+    aim: bool
+    enable: bool
+    quick_stop: bool
+    def __init__(self, *, t: typing.SupportsFloat | typing.SupportsIndex = 0.0, yaw: typing.SupportsFloat | typing.SupportsIndex = 0.0, pitch: typing.SupportsFloat | typing.SupportsIndex = 0.0, feed: typing.SupportsFloat | typing.SupportsIndex = 0.0, enable: bool = False, quick_stop: bool = False, aim: bool = False) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def feed(self) -> float:
+        ...
+    @feed.setter
+    def feed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pitch(self) -> float:
+        ...
+    @pitch.setter
+    def pitch(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+    @t.setter
+    def t(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def yaw(self) -> float:
+        ...
+    @yaw.setter
+    def yaw(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class InputLogReader:
+    """
+    Reads an input log line by line (a pipe as lines come).
+    """
+    def __init__(self, source: str = 'input log') -> None:
+        ...
+    def read_line(self, line: str) -> Command:
+        ...
+    @property
+    def line(self) -> int:
+        ...
+class AxisBinding:
+    invert: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def code(self) -> int:
+        ...
+    @code.setter
+    def code(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def maximum(self) -> float:
+        ...
+    @maximum.setter
+    def maximum(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def minimum(self) -> float:
+        ...
+    @minimum.setter
+    def minimum(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class GamepadMap:
+    """
+    Which axes and buttons make the command, and the dead zone.
+    """
+    feed: AxisBinding
+    pitch: AxisBinding
+    yaw: AxisBinding
+    @staticmethod
+    def xbox_evdev() -> GamepadMap:
+        ...
+    @staticmethod
+    def xbox_js() -> GamepadMap:
+        ...
+    def __init__(self) -> None:
+        ...
+    @property
+    def aim(self) -> int:
+        ...
+    @aim.setter
+    def aim(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dead_zone(self) -> float:
+        ...
+    @dead_zone.setter
+    def dead_zone(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def enable(self) -> int:
+        ...
+    @enable.setter
+    def enable(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def quick_stop(self) -> int:
+        ...
+    @quick_stop.setter
+    def quick_stop(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class GamepadState:
+    """
+    A gamepad's state from the kernel's event records.
+    """
+    def __init__(self, map: GamepadMap) -> None:
+        ...
+    def apply_evdev_bytes(self, data: bytes) -> int:
+        """
+        Applies whole input_event records (24 bytes); returns the bytes used.
+        """
+    def apply_js_bytes(self, data: bytes) -> int:
+        """
+        Applies whole js_event records (8 bytes); returns the bytes used.
+        """
+    def command(self, t: typing.SupportsFloat | typing.SupportsIndex) -> Command:
+        ...
+class TeleopRates:
+    """
+    Rates at full deflection and the control period.
+    """
+    def __init__(self, *, period: typing.SupportsFloat | typing.SupportsIndex = 0.05, tip_speed: typing.SupportsFloat | typing.SupportsIndex = 20.0, turn_rate: typing.SupportsFloat | typing.SupportsIndex = 0.05235987755982988, aim_rate: typing.SupportsFloat | typing.SupportsIndex = 0.17453292519943295) -> None:
+        ...
+    @property
+    def aim_rate(self) -> float:
+        ...
+    @aim_rate.setter
+    def aim_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @period.setter
+    def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tip_speed(self) -> float:
+        ...
+    @tip_speed.setter
+    def tip_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def turn_rate(self) -> float:
+        ...
+    @turn_rate.setter
+    def turn_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PeriodResult:
+    """
+    The outcome of one control period.
+    """
+    @property
+    def axis(self) -> int:
+        ...
+    @property
+    def event(self) -> str:
+        ...
+    @property
+    def halt(self) -> bool:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def motion(self) -> str:
+        ...
+    @property
+    def speed_ratio(self) -> float:
+        ...
+    @property
+    def step(self) -> StepResult:
+        ...
+    @property
+    def steps(self) -> int:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+    @property
+    def waypoint(self) -> bool:
+        ...
+    @property
+    def why(self) -> str:
+        ...
+class TeleopExecutor:
+    """
+    The online executor of manual navigation (sans-IO).
+    """
+    def __init__(self, start: Planner, limits: dict, rates: TeleopRates, max_steps: typing.SupportsInt | typing.SupportsIndex = 32768) -> None:
+        ...
+    def current(self) -> tuple:
+        """
+        (angles, base, joints, deviation) of the arrangement now.
+        """
+    def lost(self, now: typing.SupportsFloat | typing.SupportsIndex) -> PeriodResult:
+        ...
+    def period(self, command: Command, now: typing.SupportsFloat | typing.SupportsIndex) -> PeriodResult:
+        ...
+    def replay(self, log: collections.abc.Sequence[Command], on_period: collections.abc.Callable[[Command, PeriodResult], None]) -> None:
+        """
+        Flies the log on the control clock, calling on_period(command, result) after every period.
+        """
+    @property
+    def ended(self) -> bool:
+        ...
+    @property
+    def history_size(self) -> int:
+        ...
+    @property
+    def session_start(self) -> int:
+        ...
+    @property
+    def targets(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int64], "[m, 1]"]:
+        ...
 def arrangement_targets(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.int64]:
     """
     Absolute targets (T, A) in counts of arrangements: angles (T, N, 2), base (T,) mm.
@@ -287,6 +574,15 @@ def axis_position_range(model: Model) -> tuple[typing.Annotated[numpy.typing.NDA
 def bend_angles(angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """
     Total bend of every joint (T, N) of angles (T, N, 2).
+    """
+def build_model(keywords: dict) -> tuple:
+    """
+    A model from the constructor's keywords (API units; None or absent: the default):
+    (model, None) or (None, (field, value, allowed)).
+    """
+def build_model_file(tables: dict, source: str) -> tuple:
+    """
+    A model from the nested dictionary of a description file (file units), as read_model_file.
     """
 def cable_angles(model: Model, displacements: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, max_iterations: typing.SupportsInt | typing.SupportsIndex = 100) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], bool, int, float, int]:
     """
@@ -308,6 +604,10 @@ def counts_per_mm(model: Model, axis: typing.SupportsInt | typing.SupportsIndex)
     """
     Signed counts per mm of axis `axis`.
     """
+def description_keys() -> list:
+    """
+    Every key of the description, in file order: (keyword, table, key, file-to-API factor, comment).
+    """
 def drive_limits(model: Model, cable_max_velocity: typing.SupportsFloat | typing.SupportsIndex, cable_max_acceleration: typing.SupportsFloat | typing.SupportsIndex, feed_max_velocity: typing.SupportsFloat | typing.SupportsIndex, feed_max_acceleration: typing.SupportsFloat | typing.SupportsIndex, end_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> dict:
     """
     Drive limits in counts (rounded down) from mm/s and mm/s^2, and the software position limits:
@@ -328,6 +628,10 @@ def find_profile_ending_within(distance: typing.SupportsInt | typing.SupportsInd
     An integer (velocity, acceleration) within the limits whose move ends within [earliest, latest] s,
     or None when the integer units allow none (an exhaustive search).
     """
+def format_plan(model: Model, entries: collections.abc.Sequence[tuple[str, str]], max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], min_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end_tolerance: typing.SupportsFloat | typing.SupportsIndex, duration: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], target: typing.Annotated[numpy.typing.ArrayLike, numpy.int64, "[m, n]"], velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64, "[m, n]"], acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64, "[m, n]"], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> str:
+    """
+    The text of a plan file (the C++ writer): the manipulator lines as given, then the limits and steps.
+    """
 def forward_frames(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """
     Section frames R_0..R_N (T, N+1, 3, 3) in the base frame.
@@ -340,6 +644,10 @@ def gap_length_range(model: Model, alpha_limit: typing.SupportsFloat | typing.Su
     """
     Shortest and longest gap (mm) of cable angle phi across one joint within |alpha|, |theta| limits.
     """
+def input_log_line(command: Command) -> str:
+    """
+    One input-log line (no newline).
+    """
 def joints_to_angles(model: Model, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int32]]:
     """
     Analytic inverse: joint points (T, N+1, 3) -> (angles (T, N, 2), max link length error (T,), section of that error (T,)).
@@ -348,14 +656,21 @@ def leg_steps(distance: typing.SupportsFloat | typing.SupportsIndex, step: typin
     """
     Steps a follow leg of `distance` mm takes at `step` mm: ceil(distance / step) within leg_step_slack, 0 below min_step.
     """
+def model_entries(model: ...) -> list:
+    """
+    ("<table>.<key>", TOML value text) of every key as the file writes it.
+    """
+def model_toml(model: ...) -> str:
+    """
+    The commented description file of the model (what `serpentine init` writes).
+    """
+def plan_manipulator(arm: Model, end_tolerance: typing.SupportsFloat | typing.SupportsIndex) -> tuple[Model, list, dict]:
+    """
+    The arm as a plan file describes it: (model, [("<table>.<key>", value text)], drive limits dict).
+    """
 def plan_manipulator_keys() -> list[str]:
     """
     The manipulator keys of the plan format ("<table>.<key>"), in the order they are written.
-    """
-def plan_manipulator_value(text: bytes) -> typing.Any:
-    """
-    A manipulator value of a plan file (the reader's TOML subset) as int, float, bool, str or list;
-    raises ValueError saying why it is none.
     """
 def plan_steps(model: Model, max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], min_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], max_position: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], end_tolerance: typing.SupportsFloat | typing.SupportsIndex, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], base: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> dict:
     """
@@ -373,6 +688,22 @@ def reach_excess(model: Model, target: typing.Annotated[numpy.typing.ArrayLike, 
     """
     How far `target` lies beyond the reach of the rail and the arm, mm (<= 0 within it).
     """
+def read_input_log_file(path: str) -> list[Command]:
+    """
+    Every command of an input-log file.
+    """
+def read_input_log_text(text: str, source: str = 'input log') -> list[Command]:
+    """
+    Every command of an input log's text; raises InputLogError(message, line, key).
+    """
+def read_model_file(path: str) -> tuple:
+    """
+    A model from a description file: (model, None) or (None, (field, value, allowed)).
+    """
+def read_model_toml(text: str, source: str) -> tuple:
+    """
+    A model from a description file's text, as read_model_file.
+    """
 def read_plan_text(text: str, verify_arrangements: bool = True, expected: Model = None) -> tuple:
     """
     The C++ plan reader: (None, plan dict) or ((line, field, message), None).
@@ -386,6 +717,16 @@ def software_position_limits(model: Model) -> tuple[typing.Annotated[numpy.typin
     """
     Software position limits 0x607D (counts) of every axis from the joint limits: (min (A,), max (A,)).
     """
+def teleop_steer_angle(model: Model, rates: TeleopRates) -> float:
+    """
+    The steering angle at full deflection, rad.
+    """
+def time_parametrise(setpoints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], max_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], max_acceleration: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], period: typing.SupportsFloat | typing.SupportsIndex = 0.001, grid: typing.SupportsInt | typing.SupportsIndex = 16, margin: typing.SupportsFloat | typing.SupportsIndex = 0.97) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, int]:
+    """
+    The continuous trajectory through `setpoints` (K, A) counts within every axis' limits
+    (counts/s, counts/s^2), sampled every `period` s: (positions (T, A), velocities (T, A),
+    duration s, stops mid-path). See trajectory.hpp.
+    """
 def tip_jacobian(model: Model, angles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, n]"]:
     """
     Tip Jacobian (6, 2N): linear rows then angular rows.
@@ -396,6 +737,7 @@ def trapezoid_position(distance: typing.Annotated[numpy.typing.ArrayLike, numpy.
     distance counts with the given profile velocity and acceleration (numpy broadcasting; 0 before the
     start or for a profile that cannot move, distance once it is over).
     """
+ENCODER_COUNTS: int = 16384
 LARGEST_NODE_ID: int = 127
 MAX_COUNTS_PER_REV: int = 4294967295
 MAX_PLAN_STEPS: int = 1000000

@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import serpentine._core
 import typing
-__all__: list[str] = ['BusEvent', 'CONTROLWORD', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'EMCY_CODE', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'MAX_NODE_ID', 'MAX_STANDARD_ID', 'NmtCommand', 'NmtMessage', 'NmtState', 'NodeProbe', 'OBJECT', 'OUTBOX_CAPACITY', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'ProbeVerdict', 'Prober', 'RPDO1_LENGTH', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'SDO_DEFAULT_TIMEOUT_NS', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TPDO1_LENGTH', 'TxStatus', 'bus_event_is_fatal', 'bus_event_name', 'classify', 'cob_function_name', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'error_register_bits', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'parse_node_list', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
+__all__: list[str] = ['BusEvent', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'NmtCommand', 'NmtMessage', 'NmtState', 'NodeProbe', 'OBJECT', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'ProbeVerdict', 'Prober', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TxStatus', 'bus_event_is_fatal', 'classify', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'parse_node_list', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
 class PdoLayout:
     """
     Which RPDO / TPDO of a drive the controller uses and how they are sent (pdo_config.hpp).
@@ -2438,15 +2438,9 @@ def bus_event_is_fatal(event: BusEvent) -> bool:
     """
     Whether the event stops the arm.
     """
-def bus_event_name(event: BusEvent) -> str:
-    ...
 def classify(id: typing.SupportsInt | typing.SupportsIndex) -> CobId:
     """
     What a received id is: function (id >> 7) and node (the low 7 bits).
-    """
-def cob_function_name(function: CobFunction) -> str:
-    """
-    Short name of a COB function: 'NMT', 'SYNC', 'EMCY', 'TPDO1', 'SDO tx', 'heartbeat', ...
     """
 def controlword_towards_operation_enabled(state: DriveState, previous: typing.SupportsInt | typing.SupportsIndex) -> typing.Any:
     """
@@ -2496,10 +2490,6 @@ def emcy_code_message(code: typing.SupportsInt | typing.SupportsIndex) -> str:
 def emcy_frame(node: typing.SupportsInt | typing.SupportsIndex, error_code: typing.SupportsInt | typing.SupportsIndex, error_register: typing.SupportsInt | typing.SupportsIndex, manufacturer: typing.Any = b'') -> CanFrame:
     """
     EMCY: id 0x080 + node, [code LE, error register, 5 manufacturer bytes].
-    """
-def error_register_bits(code: typing.SupportsInt | typing.SupportsIndex) -> int:
-    """
-    The error register (0x1001) bits an error of this code sets.
     """
 def fault_class_name(kind: FaultClass) -> str:
     """
@@ -2589,14 +2579,6 @@ def tpdo1_frame(node: typing.SupportsInt | typing.SupportsIndex, statusword: typ
     """
     TPDO1 of this project: id 0x180 + node, [statusword LE16, position actual LE32].
     """
-CONTROLWORD: dict = {'switch_on_bit': 1, 'enable_voltage_bit': 2, 'quick_stop_bit': 4, 'enable_operation_bit': 8, 'new_set_point': 16, 'change_set_immediately': 32, 'relative': 64, 'fault_reset_bit': 128, 'halt': 256, 'shutdown': 6, 'switch_on': 7, 'enable_operation': 15, 'disable_voltage': 0, 'quick_stop': 2, 'fault_reset': 128}
-EMCY_CODE: dict = {'error_reset': 0, 'generic': 4096, 'continuous_over_current': 8976, 'short_circuit': 8992, 'dc_link_over_voltage': 12816, 'dc_link_under_voltage': 12832, 'can_overrun': 33040, 'can_error_passive': 33056, 'heartbeat_error': 33072, 'recovered_from_bus_off': 33088, 'can_id_collision': 33104, 'pdo_length_error': 33296, 'pdo_length_exceeded': 33312, 'rpdo_timeout': 33360, 'following_error': 34321, 'reference_limit': 34322}
-MAX_NODE_ID: int = 127
-MAX_STANDARD_ID: int = 2047
 OBJECT: dict = {'device_type': 4096, 'error_register': 4097, 'consumer_heartbeat_time': 4118, 'producer_heartbeat_time': 4119, 'controlword': 24640, 'statusword': 24641, 'modes_of_operation': 24672, 'modes_of_operation_display': 24673, 'position_actual': 24676, 'following_error_window': 24677, 'target_position': 24698, 'software_position_limit': 24701, 'max_profile_velocity': 24703, 'profile_velocity': 24705, 'profile_acceleration': 24707, 'profile_deceleration': 24708}
-OUTBOX_CAPACITY: int = 64
-RPDO1_LENGTH: int = 6
 SDO_ABORT: dict = {'toggle_bit': 84082688, 'timeout': 84148224, 'command_specifier': 84148225, 'out_of_memory': 84148229, 'unsupported_access': 100728832, 'write_only': 100728833, 'read_only': 100728834, 'no_object': 100794368, 'cannot_map': 100925505, 'pdo_length': 100925506, 'parameter_incompatibility': 100925507, 'internal_incompatibility': 100925511, 'hardware_error': 101056512, 'length_mismatch': 101122064, 'length_too_high': 101122066, 'length_too_low': 101122067, 'no_sub_index': 101253137, 'value_range': 101253168, 'value_too_high': 101253169, 'value_too_low': 101253170, 'max_below_min': 101253174, 'resource_unavailable': 101318691, 'general': 134217728, 'cannot_store': 134217760, 'local_control': 134217761, 'device_state': 134217762, 'no_dictionary': 134217763, 'no_data': 134217764}
-SDO_DEFAULT_TIMEOUT_NS: int = 100000000
 STATUSWORD: dict = {'ready_to_switch_on': 1, 'switched_on': 2, 'operation_enabled': 4, 'fault': 8, 'voltage_enabled': 16, 'quick_stop': 32, 'switch_on_disabled': 64, 'warning': 128, 'remote': 512, 'target_reached': 1024, 'internal_limit_active': 2048, 'set_point_acknowledge': 4096, 'following_error': 8192}
-TPDO1_LENGTH: int = 6
