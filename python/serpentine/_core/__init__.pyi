@@ -340,7 +340,7 @@ class InputLogError(ValueError):
     pass
 class Command:
     """
-    One sample of the operator's input (docs/design.md §5a).
+    One sample of the operator's input (docs/design.md §14).
     """
     aim: bool
     enable: bool
