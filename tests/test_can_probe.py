@@ -99,7 +99,7 @@ def test_a_whole_bus_scan_lists_who_answered(helix):
             "probe: --nodes '0-3' in '0-3': expected a node id 1..127 or a range FIRST-LAST",
         ),
         (["--nodes", "3,3"], "probe: --nodes node 3 appears twice in '3,3'"),
-        (["--nodes", "1", "--plan", "x.plan"], "probe: --nodes excludes --plan"),
+        (["--nodes", "1", "--plan", "x.plan"], "probe: --plan excludes --nodes"),
         (["--sdo-timeout-ms", "0"], "probe: --sdo-timeout-ms: expected a whole number 1 .. 60000, got '0'"),
         (["--frobnicate"], "probe: The following argument was not expected: --frobnicate"),
     ],

@@ -15,7 +15,19 @@ def _subcommands(parser):
 
 def test_help_lists_the_subcommands_in_the_order_of_commands():
     names = _subcommands(cli.build_parser())
-    assert names == ["info", "follow", "table", "init", "encoders", "run", "urdf", "demo", "view"]
+    assert names == [
+        "info",
+        "follow",
+        "table",
+        "init",
+        "encoders",
+        "run",
+        "teleop",
+        "drives",
+        "urdf",
+        "demo",
+        "view",
+    ]
     assert len(names) == len(cli.COMMANDS)
 
 

@@ -16,12 +16,12 @@ import os
 import time
 
 from .. import _core
-from ..errors import InputError
+from ..errors import InputError, SerpentineError
 
 __all__ = ["InputLost", "DeviceSource", "fly_live"]
 
 
-class InputLost(Exception):
+class InputLost(SerpentineError, RuntimeError):
     """The input device or pipe is gone."""
 
 

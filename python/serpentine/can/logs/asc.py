@@ -238,4 +238,3 @@ def write_asc(target, records, **kwargs) -> int:
     records = list(records)
     write_text(target, format_asc(records, **kwargs))
     return len(records)
-

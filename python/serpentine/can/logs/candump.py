@@ -53,4 +53,3 @@ def write_candump_log(target, records, interface: str | None = None) -> int:
         lines.append(_co.format_candump_log(frame, time_ns or 0, name))
     write_text(target, "".join(line + "\n" for line in lines))
     return len(lines)
-

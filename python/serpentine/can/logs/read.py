@@ -70,7 +70,6 @@ def _sniff(lines: list[str]) -> str:
     return "candump"
 
 
-
 def _read_python_can(path: Path) -> Log:
     import can
 
@@ -93,4 +92,3 @@ def _read_python_can(path: Path) -> Log:
                 LogRecord(time_ns, frame, str(msg.channel or "can0"), "Rx" if msg.is_rx else "Tx", 0)
             )
     return Log(tuple(records), tuple(events), "python-can", str(path))
-

@@ -104,10 +104,8 @@ def frame_items(records) -> Iterator[tuple[int | None, CanFrame, str | None, str
             yield (None if time_ns is None else int(time_ns)), frame, None, None
 
 
-
 def write_text(target, text: str) -> None:
     if isinstance(target, io.TextIOBase) or hasattr(target, "write"):
         target.write(text)
     else:
         Path(target).write_text(text, encoding="utf-8")
-
