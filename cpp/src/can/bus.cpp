@@ -76,7 +76,7 @@ void encode_record(const CanFrame& frame, can_frame& record) noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
-std::unique_ptr<FdBus> FdBus::from_fd(int fd, std::string& error) {
+std::unique_ptr<FdBus> FdBus::from_fd(int fd, std::string& error, TxWait wait) {
   int type = 0;
   socklen_t length = sizeof type;
   if (fcntl(fd, F_GETFD) < 0) {
@@ -101,7 +101,7 @@ std::unique_ptr<FdBus> FdBus::from_fd(int fd, std::string& error) {
   // buffer overhead): the TX queue of a CAN interface with txqueuelen 10.
   const int send_buffer = 4096;
   setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &send_buffer, sizeof send_buffer);
-  return std::unique_ptr<FdBus>(new FdBus(fd, false, "fd:" + std::to_string(fd)));
+  return std::unique_ptr<FdBus>(new FdBus(fd, false, wait, "fd:" + std::to_string(fd)));
 }
 
 std::unique_ptr<FdBus> FdBus::socketcan(const std::string& interface, std::string& error) {
@@ -143,7 +143,7 @@ std::unique_ptr<FdBus> FdBus::socketcan(const std::string& interface, std::strin
     close(fd);
     return nullptr;
   }
-  return std::unique_ptr<FdBus>(new FdBus(fd, true, "socketcan:" + interface));
+  return std::unique_ptr<FdBus>(new FdBus(fd, true, TxWait::retry, "socketcan:" + interface));
 }
 
 FdBus::~FdBus() {
@@ -204,8 +204,15 @@ SendResult FdBus::send(const CanFrame& frame, std::int64_t now_ns) noexcept {
 }
 
 bool FdBus::wait_writable(std::int64_t deadline_ns) noexcept {
-  const std::int64_t left = deadline_ns - monotonic_ns();
+  const std::int64_t now = monotonic_ns(), left = deadline_ns - now;
   if (left <= 0) return false;
+  if (wait_ == TxWait::retry) {
+    const std::int64_t wake = now + std::min<std::int64_t>(left, 100'000);
+    const timespec at{static_cast<time_t>(wake / 1'000'000'000), static_cast<long>(wake % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
+    }
+    return monotonic_ns() < deadline_ns;
+  }
   pollfd p{fd_, POLLOUT, 0};
   timespec timeout{static_cast<time_t>(left / 1'000'000'000), static_cast<long>(left % 1'000'000'000)};
   const int ready = ppoll(&p, 1, &timeout, nullptr);

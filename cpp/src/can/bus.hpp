@@ -70,9 +70,16 @@ class Bus {
 /// A file descriptor carrying can_frame records (SocketCAN raw socket or SEQPACKET socketpair).
 class FdBus final : public Bus {
  public:
+  /// How a full TX queue is waited out. A socketpair's POLLOUT says exactly when a record fits
+  /// again. A SocketCAN socket's POLLOUT tracks its socket buffer, not the interface queue that
+  /// ENOBUFS comes from: it reports room at once while the queue stays full, so polling would
+  /// spin. There the loop retries after a short sleep, to the controller's TX deadline (the
+  /// fault "TX queue full" when a frame is still refused then).
+  enum class TxWait { poll, retry };
   /// `fd:N`: checks that N is an open SOCK_SEQPACKET socket, makes it non-blocking and gives it
-  /// a TX queue of about ten frames. Null with `error` set on failure.
-  static std::unique_ptr<FdBus> from_fd(int fd, std::string& error);
+  /// a TX queue of about ten frames. Null with `error` set on failure. `wait` is for tests of
+  /// the SocketCAN behaviour on a socketpair.
+  static std::unique_ptr<FdBus> from_fd(int fd, std::string& error, TxWait wait = TxWait::poll);
   /// `socketcan:IFACE`. Null with `error` set (a clear message when AF_CAN is unavailable).
   static std::unique_ptr<FdBus> socketcan(const std::string& interface, std::string& error);
   ~FdBus() override;
@@ -80,15 +87,18 @@ class FdBus final : public Bus {
   const char* description() const noexcept override { return description_.c_str(); }
   std::size_t receive(BusInput* out, std::size_t capacity, std::int64_t now_ns) noexcept override;
   SendResult send(const CanFrame& frame, std::int64_t now_ns) noexcept override;
+  /// poll: blocks until a record fits or the deadline (false then). retry: sleeps one retry
+  /// interval (100 us, or to the deadline) and says whether the deadline is still ahead.
   bool wait_writable(std::int64_t deadline_ns) noexcept override;
   int fd() const noexcept { return fd_; }
   std::uint64_t skipped_records() const noexcept { return skipped_; }
 
  private:
-  FdBus(int fd, bool owned, std::string description)
-      : fd_(fd), owned_(owned), description_(std::move(description)) {}
+  FdBus(int fd, bool owned, TxWait wait, std::string description)
+      : fd_(fd), owned_(owned), wait_(wait), description_(std::move(description)) {}
   int fd_;
   bool owned_;
+  TxWait wait_;
   std::string description_;
   bool closed_reported_ = false;
   std::uint64_t skipped_ = 0;

@@ -135,6 +135,26 @@ TEST(FdBus, CarriesRecordsPushesBackWhenThePeerStopsReadingAndReportsTheClose) {
   close(pair[0]);
 }
 
+TEST(FdBus, SocketCanStyleWaitRetriesToTheDeadlineInsteadOfTrustingPollout) {
+  // A SocketCAN socket's POLLOUT would report room while the interface queue stays full: that
+  // bus sleeps one retry interval and lets the caller try again until the deadline.
+  int pair[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair), 0);
+  std::string error;
+  std::unique_ptr<FdBus> bus = FdBus::from_fd(pair[0], error, FdBus::TxWait::retry);
+  ASSERT_TRUE(bus) << error;
+  const CanFrame sync{0x080, 0, {}};
+  while (bus->send(sync, 0) == SendResult::sent) {
+  }
+  const std::int64_t deadline = monotonic_ns() + 1'000'000'000;
+  EXPECT_TRUE(bus->wait_writable(deadline));  // still full, but time is left: retry
+  EXPECT_EQ(bus->send(sync, 0), SendResult::would_block);
+  EXPECT_FALSE(bus->wait_writable(monotonic_ns() - 1));       // the deadline has passed: give up
+  EXPECT_FALSE(bus->wait_writable(monotonic_ns() + 50'000));  // the last interval ends at the deadline
+  bus.reset();
+  close(pair[0]);
+  close(pair[1]);
+}
 TEST(FdBus, RefusesWhatIsNotASeqpacketSocket) {
   std::string error;
   bool unavailable = false;
