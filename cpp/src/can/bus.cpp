@@ -13,15 +13,19 @@
 #include <cerrno>
 #include <cstring>
 
+#include "runner.hpp"
+
 namespace serpentine::can {
 
 namespace {
 
-std::int64_t monotonic_ns() noexcept {
+std::int64_t realtime_ns() noexcept {
   timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
+  clock_gettime(CLOCK_REALTIME, &t);
   return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
+
+FrameLog* opened_bus_log = nullptr;  // log_opened_buses
 
 std::string errno_text(int error) { return std::strerror(error); }
 
@@ -236,6 +240,35 @@ SendResult SimulatedBus::send(const CanFrame& frame, std::int64_t now_ns) noexce
 
 // ---------------------------------------------------------------------------------------------
 
+LoggedBus::LoggedBus(std::unique_ptr<Bus> inner, FrameLog& log) noexcept
+    : inner_(std::move(inner)), log_(log), unix_minus_monotonic_ns_(realtime_ns() - monotonic_ns()) {}
+
+std::size_t LoggedBus::receive(BusInput* out, std::size_t capacity, std::int64_t now_ns) noexcept {
+  const std::size_t n = inner_->receive(out, capacity, now_ns);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!out[i].is_event) log_.write(out[i].frame, now_ns + unix_minus_monotonic_ns_);
+  errno_ = inner_->last_errno();
+  return n;
+}
+
+SendResult LoggedBus::send(const CanFrame& frame, std::int64_t now_ns) noexcept {
+  const SendResult result = inner_->send(frame, now_ns);
+  if (result == SendResult::sent) log_.write(frame, now_ns + unix_minus_monotonic_ns_);
+  errno_ = inner_->last_errno();
+  return result;
+}
+
+void log_opened_buses(FrameLog* log) noexcept { opened_bus_log = log; }
+
+namespace {
+
+std::unique_ptr<Bus> logged(std::unique_ptr<Bus> bus) {
+  if (!bus || !opened_bus_log) return bus;
+  return std::make_unique<LoggedBus>(std::move(bus), *opened_bus_log);
+}
+
+}  // namespace
+
 std::unique_ptr<Bus> open_bus(const std::string& spec, std::string& error, bool& unavailable) {
   unavailable = false;
   const std::size_t colon = spec.find(':');
@@ -244,7 +277,7 @@ std::unique_ptr<Bus> open_bus(const std::string& spec, std::string& error, bool&
   if (kind == "socketcan" && colon != std::string::npos) {
     std::unique_ptr<FdBus> bus = FdBus::socketcan(rest, error);
     unavailable = !bus;
-    return bus;
+    return logged(std::move(bus));
   }
   if (kind == "fd" && colon != std::string::npos) {
     long fd = -1;
@@ -254,7 +287,7 @@ std::unique_ptr<Bus> open_bus(const std::string& spec, std::string& error, bool&
     }
     std::unique_ptr<FdBus> bus = FdBus::from_fd(static_cast<int>(fd), error);
     unavailable = !bus;
-    return bus;
+    return logged(std::move(bus));
   }
   error = "--bus " + spec + ": expected socketcan:IFACE (e.g. socketcan:can0) or fd:N";
   return nullptr;

@@ -6,6 +6,8 @@
 //   fd:N              an already open socketpair(AF_UNIX, SOCK_SEQPACKET) end carrying the same
 //                     records, with serpentine-can-sim (or a test) on the other end
 //   (in process)      a DriveNetwork of simulated drives, for --dry-run and tests
+//   (logged)          any of the above, every frame it sends and receives also written to a
+//                     candump log (serpentine-can --log FILE)
 //
 // The fd backend shrinks the socket's send buffer to about ten records, so that a peer that
 // stops reading makes sends fail with EAGAIN as soon as a CAN interface's TX queue (txqueuelen
@@ -26,6 +28,7 @@
 
 namespace serpentine::can {
 
+class FrameLog;  // runner.hpp
 using canopen::BusEvent;
 using canopen::CanFrame;
 
@@ -121,6 +124,31 @@ class SimulatedBus final : public Bus {
   canopen::DriveNetwork& network_;
   std::array<CanFrame, 64> scratch_{};
 };
+
+/// A bus that writes every frame `inner` sends or receives to `log` (candump -l lines, dated
+/// by the wall clock: the loop's CLOCK_MONOTONIC time plus the offset to CLOCK_REALTIME taken
+/// when it was made, so the lines compare with candump's and the history's). Events are not
+/// frames and are not logged. Writes go to the log's 1 MiB buffer; nothing allocates.
+class LoggedBus final : public Bus {
+ public:
+  LoggedBus(std::unique_ptr<Bus> inner, FrameLog& log) noexcept;
+  const char* description() const noexcept override { return inner_->description(); }
+  std::size_t receive(BusInput* out, std::size_t capacity, std::int64_t now_ns) noexcept override;
+  SendResult send(const CanFrame& frame, std::int64_t now_ns) noexcept override;
+  bool wait_writable(std::int64_t deadline_ns) noexcept override {
+    return inner_->wait_writable(deadline_ns);
+  }
+  void advance(std::int64_t now_ns) noexcept override { inner_->advance(now_ns); }
+
+ private:
+  std::unique_ptr<Bus> inner_;
+  FrameLog& log_;
+  std::int64_t unix_minus_monotonic_ns_;
+};
+
+/// serpentine-can --log FILE: from now on open_bus wraps every bus it opens in a LoggedBus
+/// writing to `log` (null: none). The caller keeps `log` open until the buses are gone.
+void log_opened_buses(FrameLog* log) noexcept;
 
 /// "socketcan:IFACE" or "fd:N". Null with `error` set; `unavailable` tells a missing facility
 /// (no AF_CAN, no such interface) from a malformed spec.

@@ -129,6 +129,45 @@ std::vector<canopen::DriveConfig> simulated_drives(const Plan& plan,
   return configs;
 }
 
+namespace {
+
+// --log FILE on every command with a --bus: what that bus carried, for a bus nobody else logs
+// (a socketpair to serpentine-can-sim) or to keep with the history. A dry run writes its own.
+void add_log_option(CLI::App& app, std::string& path) {
+  for (CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) {
+    CLI::Option* bus = c->get_option_no_throw("--bus");
+    if (!bus) continue;
+    CLI::Option* log = c->add_option("--log", path,
+                                     "write every frame sent and received on --bus to FILE in candump "
+                                     "log format (wall-clock times, as candump -l)")
+                           ->type_name("FILE")
+                           ->needs(bus);
+    if (CLI::Option* dry_run = c->get_option_no_throw("--dry-run")) log->excludes(dry_run);
+  }
+}
+
+// The command, with every frame of its bus in `path` when --log was given.
+int run_logged(const Command& chosen, const std::string& path) {
+  if (path.empty()) return chosen();
+  FrameLog log;
+  std::string error;
+  if (!log.open(path, error)) {  // FrameLog words it for --dry-run: keep only its "(reason)"
+    say("--log %s: cannot write %s", path.c_str(), error.substr(error.rfind('(')).c_str());
+    return exit_code::error;
+  }
+  log_opened_buses(&log);
+  const int code = chosen();
+  log_opened_buses(nullptr);
+  if (!log.close(error)) {
+    say("--log %s: %s", path.c_str(), error.c_str());
+    return code == exit_code::ok ? exit_code::error : code;
+  }
+  say("--log: %llu frames written to %s", static_cast<unsigned long long>(log.frames()), path.c_str());
+  return code;
+}
+
+}  // namespace
+
 int serpentine_can_main(int argc, char** argv) {
   ignore_sigpipe();
   CLI::App app(description, "serpentine-can");
@@ -137,6 +176,8 @@ int serpentine_can_main(int argc, char** argv) {
   app.require_subcommand(1);
   Command chosen;
   for (const AddCommands add : commands) add(app, chosen);
+  std::string log_path;
+  add_log_option(app, log_path);
   try {
     if (argc == 2 && std::strcmp(argv[1], "help") == 0) throw CLI::CallForHelp();  // as before CLI11
     app.parse(argc, argv);
@@ -151,7 +192,7 @@ int serpentine_can_main(int argc, char** argv) {
     return usage_error(e.what());
   }
   try {
-    return chosen();
+    return run_logged(chosen, log_path);
   } catch (const std::exception& e) {  // setup only: the loop throws nothing
     say("%s", e.what());
     return exit_code::error;

@@ -14,11 +14,10 @@ Stages (``serpentine demo`` runs them all; :func:`run_demo` is the same from Pyt
    ``serpentine-can``
        ``serpentine-can run PLAN --bus fd:N --history history.sqlite --rt`` against
        ``serpentine-can-sim --fd M`` (found in ``$SERPENTINE_CAN_BIN_DIR``, on PATH or in a
-       build tree of the checkout, ``build*/[cpp/]cpp/src/can``), each on a
-       ``socketpair(AF_UNIX, SOCK_SEQPACKET)`` whose other end this process relays to the
-       other and logs; in **real time** (the plan's duration, about 62 s for the helix, plus
-       bring-up); it leaves ``can.log``, ``history.sqlite``, the
-       programs' output and the drive simulator's report;
+       build tree of the checkout, ``build*/[cpp/]cpp/src/can``), on the two ends of one
+       ``socketpair(AF_UNIX, SOCK_SEQPACKET)``, ``--log can.log`` writing every frame; in
+       **real time** (the plan's duration, about 62 s for the helix, plus bring-up); it leaves
+       ``can.log``, ``history.sqlite``, the programs' output and the drive simulator's report;
    ``ideal-drives``
        **no CAN at all**: every axis follows the trapezoid the plan gives it and ends exactly on
        its target, which is what simulated drives do when every step completes. The report

@@ -1,7 +1,7 @@
 """The demo's ``serpentine-can`` executor: the executable runs the plan in real time against its
-drive simulator harness ``serpentine-can-sim``, each on a ``socketpair(AF_UNIX, SOCK_SEQPACKET)``
-whose other end this process relays to the other and logs, so that the report gets the CAN log
-(the TPDO1 positions) that neither program writes on a live bus."""
+drive simulator harness ``serpentine-can-sim``, the two on the ends of one
+``socketpair(AF_UNIX, SOCK_SEQPACKET)``; ``serpentine-can --log`` writes the CAN log (the TPDO1
+positions) that the report reads."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import os
 import re
 import shutil
 import socket
-import struct
 import tempfile
 import time
 from pathlib import Path
@@ -46,47 +45,44 @@ def find_executable(name: str) -> str | None:
 
 
 def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Execution:
-    """serpentine-can run PLAN --bus fd:N --rt against serpentine-can-sim --fd M, in real time,
-    with this process relaying (and logging: neither program logs a live bus) the 16-byte
-    can_frame records between the two socketpairs."""
+    """serpentine-can run PLAN --bus fd:N --rt --log can.log against serpentine-can-sim --fd M on
+    the other end of a socketpair, in real time."""
+    import sqlite3
     import subprocess
-    import threading
-
-    from .. import can as scan
 
     exe, harness = find_executable(CAN_EXECUTABLE), find_executable(CAN_HARNESS)
     history = out / "history.sqlite"
     _remove_history(history)
     report = out / "drive-simulator.json"
-    host_end, host_relay = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
-    sim_end, sim_relay = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
-    records: list[tuple[int, bytes, str]] = []
-    t0_ns = time.monotonic_ns()
-    unix_minus_monotonic = time.time() - time.monotonic()
+    log_path = out / "can.log"
+    host_end, sim_end = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    t0_ns = time.time_ns()  # the log's and the history's times are the wall clock's
+    t0_monotonic = time.monotonic()
     # Their output goes to files, not pipes: nobody reads a pipe while they run.
     sim_log, host_log = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
-    sim = subprocess.Popen(
-        [harness, "--plan", str(plan_path), "--fd", str(sim_end.fileno()), "--report", str(report)],
-        pass_fds=(sim_end.fileno(),),
-        stdout=sim_log,
-        stderr=subprocess.STDOUT,
-    )
-    host = subprocess.Popen(
-        [exe, "run", str(plan_path), "--bus", f"fd:{host_end.fileno()}", "--history", str(history), "--rt"],
-        pass_fds=(host_end.fileno(),),
-        stdout=host_log,
-        stderr=subprocess.STDOUT,
-    )
-    host_end.close()
-    sim_end.close()
-    relay = threading.Thread(target=_relay, args=(host_relay, sim_relay, records), daemon=True)
-    relay.start()
+    host_args = ["--history", str(history), "--rt", "--log", str(log_path)]
+    try:
+        sim = subprocess.Popen(
+            [harness, "--plan", str(plan_path), "--fd", str(sim_end.fileno()), "--report", str(report)],
+            pass_fds=(sim_end.fileno(),),
+            stdout=sim_log,
+            stderr=subprocess.STDOUT,
+        )
+        host = subprocess.Popen(
+            [exe, "run", str(plan_path), "--bus", f"fd:{host_end.fileno()}", *host_args],
+            pass_fds=(host_end.fileno(),),
+            stdout=host_log,
+            stderr=subprocess.STDOUT,
+        )
+    finally:
+        host_end.close()  # the children hold them now: the session ends when either one exits
+        sim_end.close()
     expected = float(plan.duration.sum())
     progress.stage("executing (serpentine-can, real time)", max(1, round(expected)))
     limit = 1.5 * expected + 30.0
     try:
         while host.poll() is None:
-            elapsed = (time.monotonic_ns() - t0_ns) * 1e-9
+            elapsed = time.monotonic() - t0_monotonic
             if elapsed > limit:
                 host.terminate()
                 raise ExecutionFailed(
@@ -94,7 +90,6 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
                 )
             progress.update(min(round(elapsed), round(expected)))
             time.sleep(0.2)
-        relay.join(timeout=5.0)
         try:
             sim.wait(timeout=10.0)  # it lingers 0.5 s after the session, then writes its report
         except subprocess.TimeoutExpired:
@@ -105,8 +100,6 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
             if p.poll() is None:
                 p.kill()
                 p.wait()
-        host_relay.close()
-        sim_relay.close()
         outputs = []
         for f in (host_log, sim_log):
             f.seek(0)
@@ -115,7 +108,8 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
     host_output, sim_output = outputs
     output = out / "serpentine-can.txt"
     output.write_text(
-        f"$ {exe} run {plan_path.name} --bus fd:N --history {history.name} --rt\n{host_output}\n"
+        f"$ {exe} run {plan_path.name} --bus fd:N --history {history.name} --rt --log {log_path.name}\n"
+        f"{host_output}\n"
         f"$ {harness} --plan {plan_path.name} --fd M --report {report.name}\n{sim_output}",
         encoding="utf-8",
     )
@@ -125,15 +119,10 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
             f"executor 'serpentine-can': exit code {host.returncode}: {'; '.join(said)} "
             f"(all of it in {output})"
         )
-    frames, errors = _frames_of_records(records, scan)
-    log_path = out / "can.log"
-    scan.write_candump_log(log_path, frames, interface="fd")
     timelines, tpdos = _axis_timelines(plan, log_path, t0_ns)
-    import sqlite3
-
     with sqlite3.connect(history) as db:
         rows = db.execute("SELECT step, time_unix_s FROM steps ORDER BY step").fetchall()
-    done = {step: unix - unix_minus_monotonic - t0_ns * 1e-9 for step, unix in rows}
+    done = {step: unix - t0_ns * 1e-9 for step, unix in rows}
     end = np.array([done.get(k, math.nan) for k in range(plan.steps)])
     if np.isnan(end).any():
         raise ExecutionFailed(
@@ -147,16 +136,15 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
         for line in host_output.splitlines()
         if line.strip() and not re.search(r"step \d+ completed", line)  # every step: in the output file
     ]
-    if errors:
-        notes.append(f"{errors} error frames on the bus (not in the candump log)")
     return Execution(
         executor="serpentine-can",
         label="CAN: the serpentine-can executable over a socketpair fd, simulated CiA 402 drives",
         description=(
-            f"`{CAN_EXECUTABLE} run {plan_path.name} --bus fd:N --history {history.name} --rt` ran the "
-            f"plan in real time against `{CAN_HARNESS}` (19 simulated CiA 402 drives) on socketpair(AF_UNIX, "
-            "SOCK_SEQPACKET) ends carrying 16-byte struct can_frame records, this process relaying and "
-            f"logging them; the drives' positions are their TPDO1 position actual values ({tpdos} TPDO1s)"
+            f"`{CAN_EXECUTABLE} run {plan_path.name} --bus fd:N --history {history.name} --rt --log "
+            f"{log_path.name}` ran the plan in real time against `{CAN_HARNESS}` (19 simulated CiA 402 "
+            "drives) on the two ends of a socketpair(AF_UNIX, SOCK_SEQPACKET) carrying 16-byte struct "
+            "can_frame records, logging every frame it sent and received; the drives' positions are "
+            f"their TPDO1 position actual values ({tpdos} TPDO1s)"
         ),
         over_can=True,
         step_start=np.concatenate([[0.0], end[:-1]]),
@@ -165,52 +153,3 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
         notes=notes,
         timeline=timelines,
     )
-
-
-_CAN_FRAME = struct.Struct("<IB3x8s")
-_CAN_ERR_FLAG, _CAN_EFF_FLAG, _CAN_RTR_FLAG = 0x20000000, 0x80000000, 0x40000000
-
-
-def _relay(host: socket.socket, sim: socket.socket, records: list) -> None:
-    """Copy can_frame records both ways until the host side closes; log (time_ns, record, dir)."""
-    import select
-
-    poller = select.poll()
-    poller.register(host, select.POLLIN)
-    poller.register(sim, select.POLLIN)
-    ends = {host.fileno(): (host, sim, "Tx"), sim.fileno(): (sim, host, "Rx")}
-    while True:
-        for fd, _ in poller.poll(200):
-            src, dst, direction = ends[fd]
-            try:
-                data = src.recv(64)
-            except OSError:
-                data = b""
-            if not data:
-                if src is host:  # the run is over: end the drives' session too
-                    try:
-                        sim.shutdown(socket.SHUT_RDWR)
-                    except OSError:
-                        pass
-                    return
-                poller.unregister(sim)
-                continue
-            records.append((time.monotonic_ns(), data, direction))
-            try:
-                dst.send(data)
-            except OSError:
-                if dst is host:
-                    return
-
-
-def _frames_of_records(records, scan) -> tuple[list, int]:
-    frames, errors = [], 0
-    for t, data, _ in records:
-        if len(data) < _CAN_FRAME.size:
-            continue
-        can_id, length, payload = _CAN_FRAME.unpack_from(data)
-        if can_id & (_CAN_ERR_FLAG | _CAN_EFF_FLAG | _CAN_RTR_FLAG):
-            errors += 1
-            continue
-        frames.append((t, scan.CanFrame(can_id & 0x7FF, bytes(payload[: min(length, 8)]))))
-    return frames, errors
