@@ -104,10 +104,25 @@ def test_the_progress_bar_redraws_in_place_on_a_terminal():
             return True
 
     out = Tty()
-    bar = ProgressBar(out, width=10)
+    bar = ProgressBar(out)
     for step in range(4):
         bar.update(scan.RunProgress("step", step, 3, "recording the step", step * 0.5, ""))
     bar.close()
     text = out.getvalue()
-    assert text.count("\r") == 4 and text.endswith("\n")
-    assert "[##########] 4/4 steps 100%" in text and "step 3 done" in text
+    assert "\r" in text and text.endswith("\n")
+    final = text.rstrip("\n").split("\r")[-1]  # tqdm's last drawing, on close
+    assert final.startswith("run: 100%|") and "| 4/4 [" in final and "step 3 done" in final
+
+
+def test_the_progress_in_a_pipe_is_plain_lines_without_escape_codes():
+    out = io.StringIO()
+    bar = ProgressBar(out)
+    for step in range(21):
+        fault = "EMCY" if step == 13 else ""
+        bar.update(scan.RunProgress("step", step, 20, "recording the step", step * 0.5, fault))
+    bar.close()
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue() and "\x1b" not in out.getvalue()
+    printed = [1, 3, 5, 7, 9, 11, 13, 14, 15, 17, 19, 21]  # each tenth of 21 steps, and the fault at 14
+    assert [line.split()[1] for line in lines] == [f"{d}/21" for d in printed]
+    assert lines[7].endswith("step 13 done  FAULT") and lines[-1].startswith("run: 21/21 steps 100%")

@@ -7,8 +7,8 @@ adapter (``socketcan:can0``, ``pcan:PCAN_USBBUS1``, ``slcan:/dev/ttyACM0``, ...)
 controller is the serpentine-can executable's; so are the options, the history file and the
 exit codes (0 done, 10 + the fault class after a fault, 130 / 143 after SIGINT / SIGTERM).
 
-A progress bar goes to stderr (plain text; one line per tenth of the run when stderr is not a
-terminal), the summary to stdout: steps, duration, frames sent and received, the largest
+A progress bar goes to stderr (tqdm on a terminal; one plain line per tenth of the run when
+stderr is not one), the summary to stdout: steps, duration, frames sent and received, the largest
 following error, and the fault in words.
 """
 
@@ -118,47 +118,42 @@ def _whole(lo: int, hi: int):
 
 
 class ProgressBar:
-    """A plain-text progress bar for a run: redrawn in place on a terminal, else one line per
-    tenth of the run (and at the end), so that logs stay readable."""
+    """The progress of a run on stderr: a tqdm bar on a terminal; elsewhere (a pipe, a log file)
+    one plain line per tenth of the run, a fault at once, and the end, with no escape codes."""
 
-    def __init__(self, stream=None, width: int = 30, label: str = "run"):
+    def __init__(self, stream=None, label: str = "run"):
         self.stream = sys.stderr if stream is None else stream
-        self.width = width
         self.label = label
         isatty = getattr(self.stream, "isatty", None)
         self.tty = bool(isatty and isatty())
         self._tenth = -1
-        self._drawn = False
-        self._last = None
+        self._bar = None
 
     def update(self, p) -> None:
         """Takes a :class:`serpentine.can.RunProgress`."""
-        self._last = p
         done = max(p.completed_step + 1, 0)
         total = p.last_step + 1
-        fraction = min(max(done / total if total else 1.0, 0.0), 1.0)
         what = f"step {p.completed_step} done" if p.event == "step" else p.phase
-        text = f"{done}/{total} steps {100 * fraction:3.0f}%  {p.time_s:7.2f} s  {what}"
-        if p.fault:
-            text += "  FAULT"
+        status = f"{p.time_s:7.2f} s  {what}" + ("  FAULT" if p.fault else "")
         if self.tty:
-            filled = int(round(self.width * fraction))
-            bar = "#" * filled + "-" * (self.width - filled)
-            self.stream.write(f"\r{self.label} [{bar}] {text}\033[K")
-            self.stream.flush()
-            self._drawn = True
+            if self._bar is None:
+                from tqdm import tqdm
+
+                self._bar = tqdm(total=total, unit="step", desc=self.label, file=self.stream, leave=True)
+            self._bar.set_postfix_str(status, refresh=False)
+            self._bar.update(done - self._bar.n)
             return
+        fraction = min(max(done / total if total else 1.0, 0.0), 1.0)
         tenth = int(math.floor(10 * fraction + 1e-9))
         if tenth > self._tenth or p.fault:
             self._tenth = tenth
-            self.stream.write(f"{self.label}: {text}\n")
+            self.stream.write(f"{self.label}: {done}/{total} steps {100 * fraction:3.0f}%  {status}\n")
             self.stream.flush()
 
     def close(self) -> None:
-        if self.tty and self._drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._drawn = False
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _cmd_run(args) -> int:
