@@ -15,6 +15,8 @@ import time
 
 import numpy as np
 
+from toppra_reference import toppra_duration
+
 BITRATE = 1_000_000  # bit/s
 HEARTBEAT_PERIOD = 0.1  # s, assumed for the 19 heartbeat producers (1 data byte each)
 CANDIDATE_PERIODS = (1e-3, 2e-3, 4e-3, 5e-3, 8e-3, 10e-3, 20e-3)
@@ -64,24 +66,6 @@ def stop_and_go_stops(target: np.ndarray) -> int:
     consecutive steps in the same direction stops between them."""
     d = np.sign(np.diff(target, axis=0))
     return int(((d[1:] * d[:-1]) > 0).sum())
-
-
-def toppra_duration(q: np.ndarray, v: np.ndarray, a: np.ndarray, gridpoints: int = 2001) -> float | None:
-    try:
-        import toppra as ta
-        import toppra.algorithm as algo
-        import toppra.constraint as constraint
-    except ImportError:
-        return None
-    ta.setup_logging("WARNING")
-    path = ta.SplineInterpolator(np.linspace(0, 1, len(q)), q)
-    constraints = [
-        constraint.JointVelocityConstraint(np.vstack([-v, v]).T),
-        constraint.JointAccelerationConstraint(np.vstack([-a, a]).T),
-    ]
-    grid = np.linspace(0, 1, gridpoints)
-    trajectory = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    return float(trajectory.compute_trajectory(0, 0).duration)
 
 
 def run(scenario_name: str = "helix", period: float = 1e-3) -> dict:

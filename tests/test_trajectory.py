@@ -2,12 +2,20 @@
 time-optimal parametrisation, the limits on every sample, and the joints' distance from the
 follow-the-leader path between the arrangements."""
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from serpentine import scenarios
 from serpentine.plan import plan_motion
 from serpentine.trajectory import SetpointStream, joint_path_deviation, plan_trajectory, time_parametrise
+
+_REFERENCE_PATH = Path(__file__).resolve().parents[1] / "bench" / "toppra_reference.py"
+_spec = importlib.util.spec_from_file_location("toppra_reference", _REFERENCE_PATH)
+_REFERENCE = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_REFERENCE)
 
 
 @pytest.fixture(scope="module")
@@ -19,21 +27,10 @@ def helix():
 
 
 def toppra_duration(q, v, a) -> float:
-    """toppra's time-optimal duration along a cubic spline through the same set-points."""
-    ta = pytest.importorskip("toppra")
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
-
-    ta.setup_logging("WARNING")
-    path = ta.SplineInterpolator(np.linspace(0, 1, len(q)), q)
-    constraints = [
-        constraint.JointVelocityConstraint(np.vstack([-v, v]).T),
-        constraint.JointAccelerationConstraint(np.vstack([-a, a]).T),
-    ]
-    instance = algo.TOPPRA(
-        constraints, path, gridpoints=np.linspace(0, 1, 2001), parametrizer="ParametrizeConstAccel"
-    )
-    return float(instance.compute_trajectory(0, 0).duration)
+    """toppra's time-optimal duration along a cubic spline through the same set-points (the
+    bench's reference, bench/toppra_reference.py)."""
+    pytest.importorskip("toppra")
+    return _REFERENCE.toppra_duration(q, v, a)
 
 
 def test_helix_is_close_to_toppra_and_never_stops(helix):

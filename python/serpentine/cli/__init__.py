@@ -24,7 +24,7 @@ import importlib
 import sys
 
 from ..errors import InputError, ManipulatorError
-from .types import UsageError
+from .types import EXIT_INVALID_INPUT, EXIT_USAGE, UsageError
 
 __all__ = [
     "main",
@@ -63,14 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-#: Exit codes of every ``serpentine`` subcommand (those of serpentine-can where they meet):
-#: 0 done; 1 an input file, or the numbers given, are invalid (a manipulator TOML, a plan file, a
-#: CSV of points: :class:`ManipulatorError`, ``PlanFileError``, :class:`InputError`); 2 a usage
-#: error: a bad argument or combination of them, an output path that cannot be written, or a
-#: request that cannot be carried out as asked (argparse exits 2 for its own errors too).
-#: ``serpentine run`` adds 3 (bus unavailable) and 10 + the fault class, as serpentine-can does.
-EXIT_INVALID_INPUT = 1
-EXIT_USAGE = 2
+# The exit codes (EXIT_INVALID_INPUT 1, EXIT_USAGE 2, ...) are in .types, with the words.
 
 
 def exit_code(exc: BaseException) -> int | None:

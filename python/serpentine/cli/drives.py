@@ -13,11 +13,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .types import UsageError
+from .types import EXIT_BUS_UNAVAILABLE, UsageError
 
 __all__ = ["add_parser", "EXIT_DRIVE_UNFIT"]
 
-EXIT_BUS_UNAVAILABLE = 3
 EXIT_DRIVE_UNFIT = 4  # serpentine-can probe's code
 
 

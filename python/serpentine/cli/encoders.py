@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-from .types import UsageError, nonnegative_float, positive_float, positive_int
+from .types import EXIT_INVALID_INPUT, UsageError, nonnegative_float, positive_float, positive_int
 
 __all__ = ["add_parser"]
 
@@ -203,7 +203,7 @@ def _cmd_zero(args) -> int:
         result = measure_zero_offsets(m, transport, samples, period=args.period)
     except ZeroingError as exc:
         print(f"serpentine encoders: error: {exc}; {args.manipulator} left as it was", file=sys.stderr)
-        return 1
+        return EXIT_INVALID_INPUT
     finally:
         transport.close()
     chain = EncoderChain(m)

@@ -20,10 +20,9 @@ import sys
 import time
 
 from ..view import add_view_option, hold, open_beside
+from .types import EXIT_BUS_UNAVAILABLE, EXIT_INVALID_INPUT, EXIT_USAGE, add_timing_options, whole_number
 
 __all__ = ["add_parser", "ProgressBar"]
-
-_EXIT_SETUP = 1
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -49,7 +48,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="python-can bus, e.g. socketcan:can0, pcan:PCAN_USBBUS1, slcan:/dev/ttyACM0 "
         "(with --simulate: virtual:NAME names the virtual channel)",
     )
-    p.add_argument("--bitrate", type=_whole(1000, 1_000_000), help="bit rate for adapters that set it, bit/s")
+    p.add_argument(
+        "--bitrate", type=whole_number(1000, 1_000_000), help="bit rate for adapters that set it, bit/s"
+    )
     p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per completed step")
     p.add_argument(
         "--log", metavar="FILE", help="write every frame sent and received (candump -l; .asc: Vector ASC)"
@@ -57,39 +58,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--approach", action="store_true", help="move to the plan's start first instead of requiring it"
     )
-    p.add_argument("--steps", type=_whole(1, 100_000_000), metavar="N", help="run steps 0..N-1 only")
-    p.add_argument(
-        "--sync-ms", type=_whole(1, 1000), default=10, metavar="MS", help="SYNC period (default 10)"
-    )
-    p.add_argument(
-        "--cycle-us", type=_whole(100, 100_000), default=1000, metavar="US", help="loop period (default 1000)"
-    )
+    p.add_argument("--steps", type=whole_number(1, 100_000_000), metavar="N", help="run steps 0..N-1 only")
     p.add_argument(
         "--realtime", action="store_true", help="with --simulate: run on the wall clock, drives in a thread"
     )
-    p.add_argument(
-        "--sdo-timeout-ms", type=_whole(1, 60_000), default=100, metavar="MS", help="SDO answer (default 100)"
-    )
-    p.add_argument(
-        "--pdo-timeout-ms",
-        type=_whole(2, 60_000),
-        metavar="MS",
-        help="TPDO silence and set-point acknowledge (default 100 or 10 SYNC periods)",
-    )
-    p.add_argument(
-        "--step-margin-ms",
-        type=_whole(0, 600_000),
-        default=100,
-        metavar="MS",
-        help="step deadline beyond duration + tolerance + 10%% (default 100)",
-    )
-    p.add_argument(
-        "--heartbeat-ms",
-        type=_whole(10, 10_000),
-        default=100,
-        metavar="MS",
-        help="heartbeat period of the host and of every drive (default 100)",
-    )
+    add_timing_options(p)
     p.add_argument(
         "--eds",
         action="append",
@@ -102,19 +75,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_view_option(p)
     p.set_defaults(run=_cmd_run)
     return p
-
-
-def _whole(lo: int, hi: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"expected {lo} .. {hi}, got {value}")
-        return value
-
-    return parse
 
 
 class ProgressBar:
@@ -166,7 +126,7 @@ def _cmd_run(args) -> int:
             "or --bus INTERFACE:CHANNEL (real drives)",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_USAGE
     if args.simulate and args.bus is not None and not args.bus.startswith("virtual:"):
         print(
             "serpentine run: error: --simulate runs the drives on python-can's virtual bus; "
@@ -174,24 +134,24 @@ def _cmd_run(args) -> int:
             "is a real adapter (drop --simulate to use it)",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_USAGE
     if args.realtime and not args.simulate:
         print(
             "serpentine run: error: --realtime belongs to --simulate (real buses always run in real time)",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_USAGE
     if args.view is not None and args.history is None:
         print("serpentine run: error: --view follows the run's history: give --history FILE", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     if args.sync_ms * 1000 < args.cycle_us:
         print("serpentine run: error: --sync-ms: expected at least one loop cycle", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     try:
         plan = read_plan(args.plan)
     except PlanFileError as exc:
         print(f"serpentine run: error: {exc}", file=sys.stderr)
-        return _EXIT_SETUP
+        return EXIT_INVALID_INPUT
     config = scan.default_config(
         sync_ms=args.sync_ms,
         approach=args.approach,
@@ -206,7 +166,7 @@ def _cmd_run(args) -> int:
         drives = scan.drive_setups(eds)
     except ValueError as exc:
         print(f"serpentine run: error: --eds: {exc}", file=sys.stderr)
-        return 2 if "NODE" in str(exc) else _EXIT_SETUP
+        return EXIT_USAGE if "NODE" in str(exc) else EXIT_INVALID_INPUT
 
     network = bus = view = None
     try:
@@ -228,7 +188,7 @@ def _cmd_run(args) -> int:
                 bus = scan.open_bus(args.bus, **kwargs)
             except Exception as exc:  # python-can raises many kinds for a missing adapter or driver
                 print(f"serpentine run: error: cannot open --bus {args.bus}: {exc}", file=sys.stderr)
-                return 3
+                return EXIT_BUS_UNAVAILABLE
             clock = scan.MonotonicClock()
             where = f"bus {args.bus}"
         bar = None if args.no_progress else ProgressBar()
@@ -248,7 +208,7 @@ def _cmd_run(args) -> int:
             )
         except (PlanFileError, ValueError, scan.HistoryError) as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)
-            return _EXIT_SETUP
+            return EXIT_INVALID_INPUT
         print(
             f"run: {args.plan}: steps 0..{runner.controller.last_step} (step 0: the start), "
             f"{plan.target.shape[1]} axes; {where}"
@@ -258,7 +218,7 @@ def _cmd_run(args) -> int:
             result = runner.run()
         except scan.HistoryError as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)
-            return _EXIT_SETUP
+            return EXIT_INVALID_INPUT
         finally:
             if bar is not None:
                 bar.close()

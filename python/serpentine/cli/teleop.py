@@ -22,8 +22,8 @@ _EXIT_SETUP = 1
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    from .run import _whole
     from .types import positive_float
+    from .types import whole_number as _whole
 
     p = sub.add_parser(
         "teleop",

@@ -1,6 +1,7 @@
-"""Argument types shared by the ``serpentine`` subcommands: each parses one command-line word
-and says what was expected when it cannot; and the checks of output paths, made before any work
-so that a long run does not end in a traceback because its report cannot be written."""
+"""What the ``serpentine`` subcommands share: their exit codes; argument types, each parsing one
+command-line word and saying what was expected when it cannot; the controller's timing options;
+and the checks of output paths, made before any work so that a long run does not end in a
+traceback because its report cannot be written."""
 
 from __future__ import annotations
 
@@ -12,7 +13,12 @@ from pathlib import Path
 from ..errors import SerpentineError
 
 __all__ = [
+    "EXIT_INVALID_INPUT",
+    "EXIT_USAGE",
+    "EXIT_BUS_UNAVAILABLE",
     "UsageError",
+    "whole_number",
+    "add_timing_options",
     "finite_float",
     "positive_float",
     "nonnegative_float",
@@ -20,6 +26,18 @@ __all__ = [
     "output_folder",
     "output_file",
 ]
+
+
+#: Exit codes of every ``serpentine`` subcommand (those of serpentine-can where they meet):
+#: 0 done; 1 an input file, or the numbers given, are invalid, or the setup they describe cannot
+#: be made (a manipulator TOML, a plan file, a CSV of points: :class:`ManipulatorError`,
+#: ``PlanFileError``, :class:`InputError`; a history in the way, a drive setup refused); 2 a usage
+#: error: a bad argument or combination of them, an output path that cannot be written, or a
+#: request that cannot be carried out as asked (argparse exits 2 for its own errors too); 3 the
+#: bus cannot be opened. ``serpentine run`` adds 10 + the fault class, as serpentine-can does.
+EXIT_INVALID_INPUT = 1
+EXIT_USAGE = 2
+EXIT_BUS_UNAVAILABLE = 3
 
 
 class UsageError(SerpentineError):
@@ -59,6 +77,59 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text}")
     return value
+
+
+def whole_number(lo: int, hi: int):
+    """An argument type: a whole number ``lo .. hi`` (``expected 1 .. 1000, got 0``)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected {lo} .. {hi}, got {value}")
+        return value
+
+    return parse
+
+
+#: The controller's timing options as serpentine-can has them: range, default (None: the
+#: controller's own), placeholder and help.
+TIMING_OPTIONS = {
+    "--sync-ms": (1, 1000, 10, "MS", "SYNC period (default 10)"),
+    "--cycle-us": (100, 100_000, 1000, "US", "loop period (default 1000)"),
+    "--sdo-timeout-ms": (1, 60_000, 100, "MS", "SDO answer (default 100)"),
+    "--pdo-timeout-ms": (
+        2,
+        60_000,
+        None,
+        "MS",
+        "TPDO silence and set-point acknowledge (default 100 or 10 SYNC periods)",
+    ),
+    "--step-margin-ms": (
+        0,
+        600_000,
+        100,
+        "MS",
+        "step deadline beyond duration + tolerance + 10%% (default 100)",
+    ),
+    "--heartbeat-ms": (
+        10,
+        10_000,
+        100,
+        "MS",
+        "heartbeat period of the host and of every drive (default 100)",
+    ),
+}
+
+
+def add_timing_options(parser: argparse.ArgumentParser, *names: str) -> None:
+    """Adds the timing options ``names`` of :data:`TIMING_OPTIONS` (all of them when none is
+    named) to ``parser``, each a whole number in its range."""
+    for name in names or TIMING_OPTIONS:
+        lo, hi, default, metavar, help = TIMING_OPTIONS[name]
+        parser.add_argument(name, type=whole_number(lo, hi), default=default, metavar=metavar, help=help)
 
 
 def output_folder(path: str | Path, option: str = "--out") -> Path:
