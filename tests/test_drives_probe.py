@@ -64,8 +64,8 @@ def test_real_drives_are_read_and_judged_and_a_missing_node_exits_4(capsys, csp_
     assert "0x00000065 (PP, PV, HM, IP; profile position yes, cyclic synchronous position no)" in technosoft
     assert (
         "optional         lacks 0x607D (software position limit), 0x607F (max profile velocity), 0x6084 "
-        "(profile deceleration), 0x605A (quick stop option code), 0x1016 (consumer heartbeat time): skipped "
-        "at bring-up\n"
+        "(profile deceleration), 0x605A (quick stop option code), 0x6007 (abort connection option code), "
+        "0x1016 (consumer heartbeat time): skipped at bring-up\n"
     ) in technosoft
     assert "error code       absent" in technosoft
     # Its factory maps as shipped: RPDO1 the controlword only, TPDO1 the statusword only.

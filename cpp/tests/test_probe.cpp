@@ -144,6 +144,20 @@ TEST(Probe, AnAbsentOptionalObjectIsReportedNotFatal) {
   EXPECT_NE(text.find("error code       absent"), std::string::npos) << text;
 }
 
+TEST(Probe, EveryOptionalObjectOfTheBringUpIsAsked) {
+  co::DriveConfig c = drive(4);
+  c.absent_objects = {0x6007, 0x6067};  // abort connection option, position window
+  co::DriveNetwork net({c});
+  co::Prober prober(co::ProbeConfig{{4}, 100 * ms});
+  run(prober, net);
+  const co::NodeProbe& p = *prober.node(4);
+  EXPECT_EQ(p.verdict(), co::ProbeVerdict::ready) << co::describe_probe(p);
+  EXPECT_NE(co::describe_probe(p).find("lacks 0x6007 (abort connection option code), 0x6067 (position "
+                                       "window): skipped at bring-up"),
+            std::string::npos)
+      << co::describe_probe(p);
+}
+
 TEST(Probe, ADriveWithoutProfilePositionOrARequiredObjectIsUnfit) {
   co::DriveConfig csp_only = drive(1), no_target = drive(2), not_402 = drive(3);
   csp_only.supported_modes = 0x80;

@@ -8,17 +8,30 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <initializer_list>
 #include <limits>
 #include <list>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bind_canopen_common.hpp"
 
 namespace serpentine::python::canopen_binding {
+
+namespace {
+
+// A dict of named constants (objects, statusword bits, abort codes) for Python.
+py::dict name_table(std::initializer_list<std::pair<const char*, std::uint32_t>> entries) {
+  py::dict table;
+  for (const auto& [name, value] : entries) table[name] = value;
+  return table;
+}
+
+}  // namespace
 
 void bind_names(py::module_& m) {
   // --- enums ------------------------------------------------------------------------------------
@@ -90,77 +103,73 @@ void bind_names(py::module_& m) {
       .value("sent", co::TxStatus::sent)
       .value("queue_full", co::TxStatus::queue_full, "ENOBUFS: nothing was sent, try again later");
 
-  // --- constants ----------------------------------------------------------------------------------
-  {
-    namespace o = co::object;
-    py::dict objects;
-    objects["device_type"] = o::device_type;
-    objects["error_register"] = o::error_register;
-    objects["consumer_heartbeat_time"] = o::consumer_heartbeat_time;
-    objects["producer_heartbeat_time"] = o::producer_heartbeat_time;
-    objects["controlword"] = o::controlword;
-    objects["statusword"] = o::statusword;
-    objects["modes_of_operation"] = o::modes_of_operation;
-    objects["modes_of_operation_display"] = o::modes_of_operation_display;
-    objects["position_actual"] = o::position_actual;
-    objects["following_error_window"] = o::following_error_window;
-    objects["target_position"] = o::target_position;
-    objects["software_position_limit"] = o::software_position_limit;
-    objects["max_profile_velocity"] = o::max_profile_velocity;
-    objects["profile_velocity"] = o::profile_velocity;
-    objects["profile_acceleration"] = o::profile_acceleration;
-    objects["profile_deceleration"] = o::profile_deceleration;
-    m.attr("OBJECT") = objects;
-
-    namespace s = co::statusword;
-    py::dict status;
-    status["ready_to_switch_on"] = s::ready_to_switch_on;
-    status["switched_on"] = s::switched_on;
-    status["operation_enabled"] = s::operation_enabled;
-    status["fault"] = s::fault;
-    status["voltage_enabled"] = s::voltage_enabled;
-    status["quick_stop"] = s::quick_stop;
-    status["switch_on_disabled"] = s::switch_on_disabled;
-    status["warning"] = s::warning;
-    status["remote"] = s::remote;
-    status["target_reached"] = s::target_reached;
-    status["internal_limit_active"] = s::internal_limit_active;
-    status["set_point_acknowledge"] = s::set_point_acknowledge;
-    status["following_error"] = s::following_error;
-    m.attr("STATUSWORD") = status;
-
-    namespace a = co::sdo_abort;
-    py::dict aborts;
-    aborts["toggle_bit"] = a::toggle_bit;
-    aborts["timeout"] = a::timeout;
-    aborts["command_specifier"] = a::command_specifier;
-    aborts["out_of_memory"] = a::out_of_memory;
-    aborts["unsupported_access"] = a::unsupported_access;
-    aborts["write_only"] = a::write_only;
-    aborts["read_only"] = a::read_only;
-    aborts["no_object"] = a::no_object;
-    aborts["cannot_map"] = a::cannot_map;
-    aborts["pdo_length"] = a::pdo_length;
-    aborts["parameter_incompatibility"] = a::parameter_incompatibility;
-    aborts["internal_incompatibility"] = a::internal_incompatibility;
-    aborts["hardware_error"] = a::hardware_error;
-    aborts["length_mismatch"] = a::length_mismatch;
-    aborts["length_too_high"] = a::length_too_high;
-    aborts["length_too_low"] = a::length_too_low;
-    aborts["no_sub_index"] = a::no_sub_index;
-    aborts["value_range"] = a::value_range;
-    aborts["value_too_high"] = a::value_too_high;
-    aborts["value_too_low"] = a::value_too_low;
-    aborts["max_below_min"] = a::max_below_min;
-    aborts["resource_unavailable"] = a::resource_unavailable;
-    aborts["general"] = a::general;
-    aborts["cannot_store"] = a::cannot_store;
-    aborts["local_control"] = a::local_control;
-    aborts["device_state"] = a::device_state;
-    aborts["no_dictionary"] = a::no_dictionary;
-    aborts["no_data"] = a::no_data;
-    m.attr("SDO_ABORT") = aborts;
-  }
+  // --- constants: name -> value, as Python reads them (OBJECT["statusword"] == 0x6041) -----------
+  namespace o = co::object;
+  namespace s = co::statusword;
+  namespace a = co::sdo_abort;
+  m.attr("OBJECT") = name_table({
+      {"device_type", o::device_type},
+      {"error_register", o::error_register},
+      {"consumer_heartbeat_time", o::consumer_heartbeat_time},
+      {"producer_heartbeat_time", o::producer_heartbeat_time},
+      {"controlword", o::controlword},
+      {"statusword", o::statusword},
+      {"modes_of_operation", o::modes_of_operation},
+      {"modes_of_operation_display", o::modes_of_operation_display},
+      {"position_actual", o::position_actual},
+      {"following_error_window", o::following_error_window},
+      {"target_position", o::target_position},
+      {"software_position_limit", o::software_position_limit},
+      {"max_profile_velocity", o::max_profile_velocity},
+      {"profile_velocity", o::profile_velocity},
+      {"profile_acceleration", o::profile_acceleration},
+      {"profile_deceleration", o::profile_deceleration},
+  });
+  m.attr("STATUSWORD") = name_table({
+      {"ready_to_switch_on", s::ready_to_switch_on},
+      {"switched_on", s::switched_on},
+      {"operation_enabled", s::operation_enabled},
+      {"fault", s::fault},
+      {"voltage_enabled", s::voltage_enabled},
+      {"quick_stop", s::quick_stop},
+      {"switch_on_disabled", s::switch_on_disabled},
+      {"warning", s::warning},
+      {"remote", s::remote},
+      {"target_reached", s::target_reached},
+      {"internal_limit_active", s::internal_limit_active},
+      {"set_point_acknowledge", s::set_point_acknowledge},
+      {"following_error", s::following_error},
+  });
+  m.attr("SDO_ABORT") = name_table({
+      {"toggle_bit", a::toggle_bit},
+      {"timeout", a::timeout},
+      {"command_specifier", a::command_specifier},
+      {"out_of_memory", a::out_of_memory},
+      {"unsupported_access", a::unsupported_access},
+      {"write_only", a::write_only},
+      {"read_only", a::read_only},
+      {"no_object", a::no_object},
+      {"cannot_map", a::cannot_map},
+      {"pdo_length", a::pdo_length},
+      {"parameter_incompatibility", a::parameter_incompatibility},
+      {"internal_incompatibility", a::internal_incompatibility},
+      {"hardware_error", a::hardware_error},
+      {"length_mismatch", a::length_mismatch},
+      {"length_too_high", a::length_too_high},
+      {"length_too_low", a::length_too_low},
+      {"no_sub_index", a::no_sub_index},
+      {"value_range", a::value_range},
+      {"value_too_high", a::value_too_high},
+      {"value_too_low", a::value_too_low},
+      {"max_below_min", a::max_below_min},
+      {"resource_unavailable", a::resource_unavailable},
+      {"general", a::general},
+      {"cannot_store", a::cannot_store},
+      {"local_control", a::local_control},
+      {"device_state", a::device_state},
+      {"no_dictionary", a::no_dictionary},
+      {"no_data", a::no_data},
+  });
 }
 
 }  // namespace serpentine::python::canopen_binding

@@ -41,8 +41,10 @@ namespace serpentine::canopen {
 /// ones it writes or polls with no fallback (0x6061 polled after 0x6060, 0x6081 and 0x6083).
 inline constexpr std::uint16_t probe_required_objects[] = {0x1000, 0x1017, 0x6040, 0x6041, 0x6060,
                                                            0x6061, 0x6064, 0x607A, 0x6081, 0x6083};
-/// Objects the bring-up writes where the drive has them and skips (with a note) where not.
-inline constexpr std::uint16_t probe_optional_objects[] = {0x607D, 0x607F, 0x6084, 0x605A, 0x6085, 0x1016};
+/// Objects the bring-up writes where the drive has them and skips (with a note) where not, in
+/// its order (detail/controller_bring_up.hpp, add_optional).
+inline constexpr std::uint16_t probe_optional_objects[] = {0x607D, 0x607F, 0x6084, 0x605A,
+                                                           0x6085, 0x6007, 0x6067, 0x1016};
 
 /// 0x6502 bits (CiA 402 table "supported drive modes").
 namespace drive_mode_bit {
