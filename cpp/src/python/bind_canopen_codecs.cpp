@@ -129,11 +129,6 @@ void bind_codecs(py::module_& m) {
       .def_readonly("node", &co::Emcy::node)
       .def_readonly("error_code", &co::Emcy::error_code)
       .def_readonly("error_register", &co::Emcy::error_register)
-      .def_property_readonly("manufacturer",
-                             [](const co::Emcy& e) {
-                               return py::bytes(reinterpret_cast<const char*>(e.manufacturer.data()), 5);
-                             })
-      .def_property_readonly("is_error_reset", &co::Emcy::is_error_reset, "Code 0x0000: the errors cleared.")
       .def_property_readonly(
           "message", [](const co::Emcy& e) { return std::string(e.message()); }, "The error code in words.")
       .def("__repr__", [](const co::Emcy& e) {

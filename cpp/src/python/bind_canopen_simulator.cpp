@@ -157,19 +157,9 @@ void bind_simulator(py::module_& m) {
   bind_config(m);
 
   py::class_<co::DriveCounters>(m, "DriveCounters", "What a simulated drive has seen and sent.")
-      .def_readonly("frames_accepted", &co::DriveCounters::frames_accepted)
       .def_readonly("frames_dropped", &co::DriveCounters::frames_dropped)
-      .def_readonly("frames_pushed_back", &co::DriveCounters::frames_pushed_back)
-      .def_readonly("malformed_frames", &co::DriveCounters::malformed_frames)
       .def_readonly("sdo_requests", &co::DriveCounters::sdo_requests)
       .def_readonly("sdo_aborts", &co::DriveCounters::sdo_aborts, "Aborts this drive sent.")
-      .def_readonly("syncs", &co::DriveCounters::syncs)
-      .def_readonly("rpdos", &co::DriveCounters::rpdos)
-      .def_readonly("emcys", &co::DriveCounters::emcys)
-      .def_readonly("heartbeats", &co::DriveCounters::heartbeats)
-      .def_readonly("boot_ups", &co::DriveCounters::boot_ups)
-      .def_readonly("outbox_overflows", &co::DriveCounters::outbox_overflows,
-                    "Frames lost: nobody collected.")
       .def("__repr__", [](const co::DriveCounters& c) {
         return "DriveCounters(accepted " + std::to_string(c.frames_accepted) + ", sdo " +
                std::to_string(c.sdo_requests) + ", rpdos " + std::to_string(c.rpdos) + ", syncs " +
@@ -189,11 +179,8 @@ void bind_simulator(py::module_& m) {
       .def(
           "collect", [](co::DriveSimulator& d, std::int64_t now_ns) { return collect_all(d, now_ns); },
           py::arg("now_ns"), "The frames due by `now_ns`, oldest first (they leave the outbox).")
-      .def_property_readonly("pending_frames", &co::DriveSimulator::pending_frames,
-                             "Frames waiting, due or not.")
       .def_property_readonly("node_id", &co::DriveSimulator::node_id)
       .def_property_readonly("config", &co::DriveSimulator::config, "The configuration (a copy).")
-      .def_property_readonly("booted", &co::DriveSimulator::booted)
       .def_property_readonly("nmt_state", &co::DriveSimulator::nmt_state)
       .def_property_readonly("drive_state", &co::DriveSimulator::drive_state)
       .def_property_readonly("statusword", &co::DriveSimulator::statusword,
@@ -201,14 +188,9 @@ void bind_simulator(py::module_& m) {
       .def_property_readonly("controlword", &co::DriveSimulator::controlword, "0x6040 last received.")
       .def_property_readonly("mode_of_operation_display", &co::DriveSimulator::mode_of_operation_display)
       .def_property_readonly("position_actual", &co::DriveSimulator::position_actual, "0x6064, counts.")
-      .def_property_readonly("demand_position", &co::DriveSimulator::demand_position,
-                             "The trajectory's position before any injected lag, counts.")
-      .def_property_readonly("demand_velocity", &co::DriveSimulator::demand_velocity, "counts/s")
       .def_property_readonly("moving", &co::DriveSimulator::moving)
       .def_property_readonly("active_target", &co::DriveSimulator::active_target,
                              "The target of the move being run (or last run), counts.")
-      .def_property_readonly("move_end_ns", &co::DriveSimulator::move_end_ns, "When the running move ends.")
-      .def_property_readonly("target_position_object", &co::DriveSimulator::target_position_object, "0x607A.")
       .def_property_readonly("error_register", &co::DriveSimulator::error_register, "0x1001.")
       .def_property_readonly("heartbeat_producer_ms", &co::DriveSimulator::heartbeat_producer_ms, "0x1017.")
       .def_property_readonly("counters", &co::DriveSimulator::counters, "DriveCounters (a copy).")

@@ -70,7 +70,6 @@ void bind_probe(py::module_& parent) {
 
   py::class_<co::NodeProbe>(m, "NodeProbe", "Everything one node answered to a probe, in the order asked.")
       .def_readonly("node", &co::NodeProbe::node)
-      .def_readonly("answered", &co::NodeProbe::answered, "It answered 0x1000 (a value or an abort).")
       .def_property_readonly("verdict", &co::NodeProbe::verdict)
       .def("reasons", &co::NodeProbe::reasons,
            "Why serpentine cannot run the drive, one line each (empty: it can).")
@@ -157,9 +156,6 @@ void bind_probe(py::module_& parent) {
       .def("tx_pop", &co::Prober::tx_pop, py::arg("now_ns"),
            "The front frame was sent at `now_ns` (its timeout counts from here).")
       .def_property_readonly("done", &co::Prober::done)
-      .def_property_readonly("started_ns", &co::Prober::started_ns)
-      .def_property_readonly("finished_ns", &co::Prober::finished_ns,
-                             "When the last node finished (-1 while running).")
       .def_property_readonly("sdo_timeout_ns", &co::Prober::sdo_timeout_ns)
       .def_property_readonly("frames_sent", &co::Prober::frames_sent)
       .def_property_readonly("nodes", &co::Prober::nodes, "A NodeProbe per node asked, in the order asked.")

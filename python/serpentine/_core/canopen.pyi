@@ -704,14 +704,6 @@ class Emcy:
     def error_register(self) -> int:
         ...
     @property
-    def is_error_reset(self) -> bool:
-        """
-        Code 0x0000: the errors cleared.
-        """
-    @property
-    def manufacturer(self) -> bytes:
-        ...
-    @property
     def message(self) -> str:
         """
         The error code in words.
@@ -1118,33 +1110,7 @@ class DriveCounters:
     def __repr__(self) -> str:
         ...
     @property
-    def boot_ups(self) -> int:
-        ...
-    @property
-    def emcys(self) -> int:
-        ...
-    @property
-    def frames_accepted(self) -> int:
-        ...
-    @property
     def frames_dropped(self) -> int:
-        ...
-    @property
-    def frames_pushed_back(self) -> int:
-        ...
-    @property
-    def heartbeats(self) -> int:
-        ...
-    @property
-    def malformed_frames(self) -> int:
-        ...
-    @property
-    def outbox_overflows(self) -> int:
-        """
-        Frames lost: nobody collected.
-        """
-    @property
-    def rpdos(self) -> int:
         ...
     @property
     def sdo_aborts(self) -> int:
@@ -1153,9 +1119,6 @@ class DriveCounters:
         """
     @property
     def sdo_requests(self) -> int:
-        ...
-    @property
-    def syncs(self) -> int:
         ...
 class DriveSimulator:
     """
@@ -1218,9 +1181,6 @@ class DriveSimulator:
         The target of the move being run (or last run), counts.
         """
     @property
-    def booted(self) -> bool:
-        ...
-    @property
     def config(self) -> DriveConfig:
         """
         The configuration (a copy).
@@ -1234,16 +1194,6 @@ class DriveSimulator:
     def counters(self) -> DriveCounters:
         """
         DriveCounters (a copy).
-        """
-    @property
-    def demand_position(self) -> float:
-        """
-        The trajectory's position before any injected lag, counts.
-        """
-    @property
-    def demand_velocity(self) -> float:
-        """
-        counts/s
         """
     @property
     def drive_state(self) -> DriveState:
@@ -1262,11 +1212,6 @@ class DriveSimulator:
     def mode_of_operation_display(self) -> int:
         ...
     @property
-    def move_end_ns(self) -> int:
-        """
-        When the running move ends.
-        """
-    @property
     def moving(self) -> bool:
         ...
     @property
@@ -1276,11 +1221,6 @@ class DriveSimulator:
     def node_id(self) -> int:
         ...
     @property
-    def pending_frames(self) -> int:
-        """
-        Frames waiting, due or not.
-        """
-    @property
     def position_actual(self) -> int:
         """
         0x6064, counts.
@@ -1289,11 +1229,6 @@ class DriveSimulator:
     def statusword(self) -> int:
         """
         0x6041 as the drive reports it now.
-        """
-    @property
-    def target_position_object(self) -> int:
-        """
-        0x607A.
         """
 class DriveNetwork:
     """
@@ -2368,11 +2303,6 @@ class NodeProbe:
         The value index:sub answered, or None (absent, aborted, no answer, or not asked).
         """
     @property
-    def answered(self) -> bool:
-        """
-        It answered 0x1000 (a value or an abort).
-        """
-    @property
     def node(self) -> int:
         ...
     @property
@@ -2416,11 +2346,6 @@ class Prober:
     def done(self) -> bool:
         ...
     @property
-    def finished_ns(self) -> int:
-        """
-        When the last node finished (-1 while running).
-        """
-    @property
     def frames_sent(self) -> int:
         ...
     @property
@@ -2430,9 +2355,6 @@ class Prober:
         """
     @property
     def sdo_timeout_ns(self) -> int:
-        ...
-    @property
-    def started_ns(self) -> int:
         ...
 def bus_event_is_fatal(event: BusEvent) -> bool:
     """
