@@ -73,6 +73,9 @@ enum class StreamStatus : int {
   full,        ///< `capacity` waypoints are held: push it again after next()
   wrong_size,  ///< not one target per axis
   non_finite,  ///< a NaN or infinite target
+  // Said by the Controller's push_waypoint (controller.hpp), never by the stream itself:
+  out_of_limits,  ///< a target outside the axis' software position limits (0x607D)
+  not_streaming,  ///< the controller takes no waypoints now (bring-up, finishing, stopped)
 };
 
 inline const char* status_name(StreamStatus status) noexcept {
@@ -87,6 +90,10 @@ inline const char* status_name(StreamStatus status) noexcept {
       return "waypoint size differs from the number of axes";
     case StreamStatus::non_finite:
       return "non-finite waypoint target";
+    case StreamStatus::out_of_limits:
+      return "waypoint target outside the software position limits";
+    case StreamStatus::not_streaming:
+      return "the controller is not streaming (bring-up, finishing or stopped)";
   }
   return "?";
 }

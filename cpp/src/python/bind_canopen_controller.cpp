@@ -162,6 +162,7 @@ void bind_controller(py::module_& m) {
       .value("enabling", co::ControllerPhase::enabling)
       .value("profiles", co::ControllerPhase::profiles)
       .value("moving", co::ControllerPhase::moving)
+      .value("streaming", co::ControllerPhase::streaming)
       .value("holding", co::ControllerPhase::holding)
       .value("disarming", co::ControllerPhase::disarming)
       .value("completed", co::ControllerPhase::completed)

@@ -59,6 +59,7 @@ enum class NoteKind : std::uint8_t {
   consumer_full,    ///< 0x1016 has no free sub-index: the drive does not watch our heartbeat
   pdo_configured,   ///< the PDO at `index` was written and read back (COB-ID `value`, type `code`)
   modes_unchecked,  ///< 0x6502 absent: profile position support not confirmed before 0x6060
+  no_csp,  ///< continuous asked for, 0x6502 (`value`) lacks bit 7: the run falls back to profile position
 };
 
 struct DriveNote {
@@ -144,6 +145,18 @@ inline std::size_t describe_note(const DriveNote& note, char* out, std::size_t s
     case NoteKind::modes_unchecked:
       n = std::snprintf(out, size, "%s has no 0x6502 (supported drive modes): profile position not confirmed",
                         who);
+      break;
+    case NoteKind::no_csp:
+      if (note.code)  // 0x6502 absent or unreadable: CSP cannot be confirmed
+        n = std::snprintf(out, size,
+                          "%s has no 0x6502 (supported drive modes) to confirm cyclic synchronous position: "
+                          "the whole run falls back to profile position (stop-and-go)",
+                          who);
+      else
+        n = std::snprintf(out, size,
+                          "%s: 0x6502 (supported drive modes) = 0x%08X lacks cyclic synchronous position "
+                          "(bit 7): the whole run falls back to profile position (stop-and-go)",
+                          who, note.value);
       break;
   }
   if (n < 0) n = 0;

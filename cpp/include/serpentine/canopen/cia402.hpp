@@ -279,6 +279,7 @@ inline constexpr std::uint16_t modes_of_operation = 0x6060;
 inline constexpr std::uint16_t modes_of_operation_display = 0x6061;
 inline constexpr std::uint16_t position_actual = 0x6064;
 inline constexpr std::uint16_t following_error_window = 0x6065;
+inline constexpr std::uint16_t interpolation_time_period = 0x60C2;  ///< sub 1 value, sub 2 index (10^i s)
 inline constexpr std::uint16_t target_position = 0x607A;
 inline constexpr std::uint16_t software_position_limit = 0x607D;  ///< sub 1 min, sub 2 max
 inline constexpr std::uint16_t max_profile_velocity = 0x607F;

@@ -144,6 +144,7 @@ class Controller {
       approach_limits_.max_acceleration[a] = std::max<std::int64_t>(
           1, static_cast<std::int64_t>(table_.limits.max_acceleration[a] * config.approach_speed_fraction));
     }
+    if (config.motion == MotionMode::continuous) make_streams();
     approach_from_ = Counts::Zero(axes_count_);
     approach_to_ = Counts::Zero(axes_count_);
     approach_velocity_ = Counts::Zero(axes_count_);
@@ -183,9 +184,11 @@ class Controller {
     fail(f, now_ns);
   }
 
-  /// With hold_after_step: step `step` is durable; the next one may start.
+  /// With hold_after_step: step `step` is durable; the next one may start (continuous: the
+  /// stream may be given steps up to step + lookahead).
   void step_recorded(int step) noexcept {
     if (step > recorded_step_) recorded_step_ = step;
+    if (recorded_step_ >= completed_step_) unrecorded_since_ns_ = -1;
   }
   /// The caller could not record a step: halt. `why` must be a static string.
   void history_failed(std::int64_t now_ns, const char* why = "") noexcept {
@@ -193,6 +196,37 @@ class Controller {
     f.kind = FaultClass::history;
     f.detail = why;
     fail(f, now_ns);
+  }
+
+  /// Quick stop every axis now (0x02, the fault reaction: ramps down with 0x6085), as an operator
+  /// stop. `why` must be a static string.
+  void request_quick_stop(std::int64_t now_ns, const char* why = "") noexcept {
+    Fault f;
+    f.kind = FaultClass::operator_stop;
+    f.detail = why;
+    fail(f, now_ns, true);
+  }
+
+  // -------------------------------------------------------------------------------------------
+  // Online waypoints (config.online, continuous; detail/controller_stream.hpp).
+
+  /// One more waypoint (absolute counts per axis): step waypoints(). `full`: push it again
+  /// later; `duplicate`: equal to the last one, not a step; `not_streaming`: not now.
+  StreamStatus push_waypoint(const Eigen::Ref<const Eigen::VectorXd>& targets) noexcept;
+  /// No more waypoints for now: the axes stop at the last one pushed, within the limits.
+  void end_waypoints() noexcept;
+  /// Brake along the path now, as hard as the limits allow (dead-man released, stale input).
+  void halt_motion() noexcept;
+  /// Go on along the path after halt_motion().
+  void resume_motion() noexcept;
+  /// The session is over: the axes stop at the last waypoint; at rest there, disarm -> completed.
+  void finish(std::int64_t now_ns) noexcept;
+  /// Waypoints so far, the start (step 0) included: the next push is step waypoints().
+  int waypoints() const noexcept { return waypoints_; }
+  /// Online: the bring-up and step 0 are done and waypoints are taken.
+  bool streaming() const noexcept {
+    return config_.online && continuous_ && phase_ == ControllerPhase::streaming && completed_step_ >= 0 &&
+           !finishing_;
   }
 
   /// Lets time pass: timeouts, SYNC, heartbeat, the state machine. Call once per cycle.
@@ -250,6 +284,14 @@ class Controller {
   std::uint8_t consumer_sub(int axis) const noexcept { return axes_[axis].consumer_sub; }
   /// The PDO layout in use for an axis.
   const PdoLayout& pdo_layout(int axis) const noexcept { return axes_[axis].layout; }
+  /// After the bring-up: whether the steps stream in cyclic synchronous position (false: profile
+  /// position, asked for or fallen back to).
+  bool continuous() const noexcept { return continuous_; }
+  /// Continuous: the last set-point sent to an axis (counts), and the stream's time (s).
+  std::int64_t set_point(int axis) const noexcept { return axes_[axis].target; }
+  double stream_time() const noexcept { return active_ ? active_->time() : 0.0; }
+  /// Continuous: the stream brakes a halt (operator stop, history failure) along the path.
+  bool braking() const noexcept { return braking_; }
   /// Duration of the approach move (approach_start), s.
   double approach_duration() const noexcept { return approach_duration_; }
 
@@ -338,6 +380,20 @@ class Controller {
     std::int64_t mode_deadline_ns = 0;
     std::uint8_t consumer_count = 0, consumer_sub = 0, consumer_free = 0;
     bool diagnose = false;  // an EMCY came: read 0x1001 / 0x603F and say what they mean
+    // continuous
+    std::uint32_t modes = 0;  // 0x6502 as read
+    bool modes_read = false;
+    std::array<std::int32_t, 4> sent{};        // the set-points of the last SYNCs, by SYNC number
+    std::array<std::uint64_t, 4> sent_sync{};  // ... and the SYNC each went out after (+1: 0 = none)
+  };
+  // A waypoint the stream passed: its step (the last of the steps it stands for), the SYNC after
+  // which a TPDO confirms it, and whether the axes came to rest on it (then they must be within
+  // target_window of it).
+  struct Pass {
+    int step = 0;
+    std::uint64_t sync = 0;
+    bool rest = false;
+    std::int64_t time_ns = 0;
   };
 
   // --- helpers ---------------------------------------------------------------------------------
@@ -365,7 +421,11 @@ class Controller {
   }
   bool stepping_phase() const noexcept {
     return phase_ == ControllerPhase::profiles || phase_ == ControllerPhase::moving ||
-           phase_ == ControllerPhase::holding;
+           phase_ == ControllerPhase::streaming || phase_ == ControllerPhase::holding;
+  }
+  std::uint8_t run_mode() const noexcept {
+    return static_cast<std::uint8_t>(continuous_ ? operation_mode::cyclic_synchronous_position
+                                                 : operation_mode::profile_position);
   }
 
   // --- frames and time in, frames out (detail/controller_io.hpp) -------------------------------
@@ -399,6 +459,9 @@ class Controller {
   // --- bring-up (detail/controller_bring_up.hpp) -----------------------------------------------
 
   void begin_configuring(std::int64_t now_ns) noexcept;
+  void add_identity_jobs(int a) noexcept;
+  void add_configuration_jobs(int a) noexcept;
+  void decide_motion(std::int64_t now_ns) noexcept;
   void begin_starting(std::int64_t now_ns) noexcept;
   void tick_starting(std::int64_t now_ns) noexcept;
   static DriveState state_after(DriveState state, std::uint16_t word) noexcept;
@@ -419,9 +482,27 @@ class Controller {
   bool heartbeats_after_last_step() const noexcept;
   void tick_disarming(std::int64_t now_ns) noexcept;
 
+  // --- continuous: the set-point stream (detail/controller_stream.hpp) -------------------------
+
+  void make_streams();
+  void begin_streaming(std::int64_t now_ns) noexcept;
+  void begin_stream(SetpointStream& stream, const Eigen::Ref<const Eigen::VectorXd>& start) noexcept;
+  StreamStatus push_step(const Eigen::Ref<const Eigen::VectorXd>& targets, int step) noexcept;
+  void add_pass(int step, bool rest, std::int64_t now_ns) noexcept;
+  void feed_rows() noexcept;
+  void stream_period(std::int64_t now_ns) noexcept;
+  void check_following(int a, std::int64_t now_ns) noexcept;
+  bool within_target_window() const noexcept;
+  void tick_streaming(std::int64_t now_ns) noexcept;
+  void confirm_passes(std::int64_t now_ns) noexcept;
+  void complete_through(int step, std::int64_t now_ns) noexcept;
+  void begin_braking() noexcept;
+  bool tick_braking(std::int64_t now_ns) noexcept;
+
   // --- fault reactions (detail/controller_fault_reaction.hpp) ----------------------------------
 
-  void fail(Fault f, std::int64_t now_ns) noexcept;
+  void fail(Fault f, std::int64_t now_ns, bool quick_stop = false) noexcept;
+  void escalate_to_quick_stop(std::int64_t now_ns) noexcept;
   std::uint16_t reaction_controlword() const noexcept;
   void rebooted_while_stopping(int a) noexcept;
   void begin_sdo_reaction(int a) noexcept;
@@ -459,6 +540,21 @@ class Controller {
   int step_ = -1, completed_step_ = -1, recorded_step_ = -1;
   std::int64_t step_started_ns_ = 0, step_budget_ns_ = 0, step_planned_ns_ = 0, completed_ns_ = 0;
 
+  // Continuous (detail/controller_stream.hpp).
+  bool continuous_ = false, mode_decided_ = false;
+  std::optional<SetpointStream> stream_;    // the steps (plan rows or online waypoints)
+  std::optional<SetpointStream> approach_;  // step 0: from where the axes are to the start
+  SetpointStream* active_ = nullptr;        // the one streaming now
+  Eigen::VectorXd stream_position_, stream_velocity_, start_targets_, row_;
+  std::vector<int> waypoint_step_;  // ring: the step each waypoint of the active stream stands for
+  std::int64_t stream_pushed_ = 0, stream_passed_ = 0;  // waypoints of the active stream (0 = its start)
+  std::vector<Pass> passes_;                            // ring of passes not yet confirmed
+  std::size_t pass_head_ = 0, pass_count_ = 0;
+  int next_row_ = 1, waypoints_ = 1;
+  bool cycle_due_ = false, braking_ = false, finishing_ = false;
+  std::int64_t unrecorded_since_ns_ = -1;
+  std::uint64_t finish_sync_ = 0;  // online finish: the SYNC after which the axes stand
+
   DriveLimits approach_limits_;
   Counts approach_from_, approach_to_, approach_velocity_, approach_acceleration_;
   double approach_duration_ = 0;
@@ -472,3 +568,4 @@ class Controller {
 #include "serpentine/canopen/detail/controller_io.hpp"
 #include "serpentine/canopen/detail/controller_sdo_jobs.hpp"
 #include "serpentine/canopen/detail/controller_steps.hpp"
+#include "serpentine/canopen/detail/controller_stream.hpp"

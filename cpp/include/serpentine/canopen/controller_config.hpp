@@ -12,8 +12,19 @@
 #include "serpentine/canopen/controller_fault.hpp"
 #include "serpentine/canopen/controller_phase.hpp"
 #include "serpentine/canopen/frame.hpp"
+#include "serpentine/setpoint_stream.hpp"
 
 namespace serpentine::canopen {
+
+/// How the steps run on the drives (docs/design.md §9, §15).
+enum class MotionMode : std::uint8_t {
+  profile_position,  ///< stop-and-go: one profile position move per step (0x6060 = 1)
+  continuous,        ///< cyclic synchronous position (0x6060 = 8): a streamed set-point every SYNC
+};
+
+inline const char* motion_mode_name(MotionMode mode) noexcept {
+  return mode == MotionMode::continuous ? "continuous" : "profile";
+}
 
 struct ControllerConfig {
   std::uint8_t host_node_id = 0x7F;                   ///< our heartbeat is 0x700 + this
@@ -52,6 +63,18 @@ struct ControllerConfig {
   std::int16_t abort_connection_option = 3;
   // 0x6067 (position window) is target_window: the drive's target reached then means ours.
   std::vector<DriveSetup> drives;  ///< per node; others: default PDOs, probed
+  /// Continuous asks every drive for CSP (0x6502 bit 7); if any lacks it the whole run falls
+  /// back to profile position, each such drive named in a DriveNote (Controller::continuous()).
+  MotionMode motion = MotionMode::profile_position;
+  /// counts, continuous only: written to 0x6065 (optional object) and checked by the controller
+  /// itself: |0x6064 - the set-point sent the SYNC before| beyond it is a following error.
+  std::int32_t following_error_window = 5000;
+  /// The set-point stream of the continuous mode (its period is always sync_period_ns).
+  StreamOptions stream;
+  /// Continuous only: the waypoints come from push_waypoint(), not from the table's rows.
+  bool online = false;
+  /// Continuous with hold_after_step: the stream is never given step j > recorded + lookahead.
+  int lookahead = 8;
 
   /// Empty when usable, else what is wrong.
   std::string validation_error() const {
@@ -78,6 +101,26 @@ struct ControllerConfig {
                      std::to_string(abort_connection_option));
     if (!(quick_stop_deceleration_factor >= 1 && quick_stop_deceleration_factor <= 100))
       return bad("quick_stop_deceleration_factor", "expected 1 .. 100");
+    if (motion == MotionMode::continuous) {
+      if (sync_period_ns % 1'000'000 != 0 || sync_period_ns > 255'000'000)
+        return bad("sync_period_ns",
+                   "continuous motion writes it to 0x60C2:1 in ms: expected whole ms, 1 .. 255 ms, got " +
+                       std::to_string(sync_period_ns) + " ns");
+      if (following_error_window <= 0)
+        return bad("following_error_window",
+                   "expected > 0 counts, got " + std::to_string(following_error_window));
+      if (stream.capacity < 2 || stream.capacity > 4096)
+        return bad("stream.capacity", "expected 2 .. 4096 waypoints, got " + std::to_string(stream.capacity));
+      if (stream.grid < 1 || stream.grid > 4096)
+        return bad("stream.grid",
+                   "expected 1 .. 4096 points per segment, got " + std::to_string(stream.grid));
+      if (!(stream.margin > 0 && stream.margin <= 1))
+        return bad("stream.margin", "expected 0 < margin <= 1, got " + std::to_string(stream.margin));
+      if (lookahead < 1)
+        return bad("lookahead", "expected at least 1 step, got " + std::to_string(lookahead));
+    } else if (online) {
+      return bad("online", "waypoints pushed online need motion = continuous");
+    }
     for (const DriveSetup& d : drives) {
       if (!valid_node_id(d.node))
         return bad("drives", "node id expected 1..127, got " + std::to_string(d.node));
@@ -113,6 +156,8 @@ struct ControllerStats {
   std::uint64_t bus_events = 0, suppressed_faults = 0;
   std::uint64_t sdo_writes_skipped = 0;  ///< profile values the drive already had
   std::uint64_t syncs_skipped = 0;       ///< SYNC periods passed while the previous SYNC waited to go out
+  /// counts, continuous: the largest |0x6064 - set-point of the SYNC before| the controller saw
+  std::int64_t max_following_error = 0;
 };
 
 }  // namespace serpentine::canopen

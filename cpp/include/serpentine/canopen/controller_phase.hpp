@@ -15,6 +15,7 @@ enum class ControllerPhase : std::uint8_t {
   enabling,         ///< the CiA 402 FSA towards operation enabled
   profiles,         ///< step k: SDO 0x6081/0x6083/0x6084
   moving,           ///< step k: set-points sent; waiting for target reached
+  streaming,        ///< continuous: a set-point every SYNC; steps complete as they are passed
   holding,          ///< step k completed; waiting for step_recorded(k)
   disarming,        ///< heartbeat consumers off, NMT pre-operational
   completed,        ///< every step done
@@ -38,6 +39,8 @@ inline const char* phase_name(ControllerPhase phase) noexcept {
       return "writing profiles";
     case ControllerPhase::moving:
       return "moving";
+    case ControllerPhase::streaming:
+      return "streaming";
     case ControllerPhase::holding:
       return "recording the step";
     case ControllerPhase::disarming:

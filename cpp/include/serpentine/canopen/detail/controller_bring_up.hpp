@@ -27,48 +27,109 @@ inline void Controller::check_objects(int a, const DriveSetup& d, const PdoLayou
       if (!d.objects.find(index, sub)) lacks(index, sub, pdo_object_name(index));
 }
 
-// The bring-up by SDO, per drive (docs/design.md §9; the README lists it object by object).
+// The bring-up by SDO, per drive (docs/design.md §9; the README lists it object by object). In
+// profile position every drive's whole list is queued at once; continuous motion first asks every
+// drive what it is (0x6502 among it), because the mode of the run depends on all of their answers
+// (decide_motion), and only then configures them.
 inline void Controller::begin_configuring(std::int64_t now_ns) noexcept {
-  const DriveLimits& limits = table_.limits;
+  mode_decided_ = config_.motion == MotionMode::profile_position;
   for (int a = 0; a < axes_count_; ++a) {
-    AxisState& x = axes_[a];
-    const auto u32 = [](std::int64_t v) { return static_cast<std::uint32_t>(v); };
-    add_job(a, object::device_type, 0, 0, 4, JobCheck::device_type, true);
-    if (!(x.setup && x.setup->objects.known))  // no EDS: the required objects must answer
-      for (const std::uint16_t index : required_objects)
-        if (index != object::device_type) add_job(a, index, 0, 0, 4, JobCheck::probe, true);
-    add_optional(a, object::supported_drive_modes, 0, 0, 4, JobCheck::supported_modes, true);
-    add_optional(a, object::error_register, 0, 0, 1, JobCheck::error_register, true);
-    add_optional(a, object::error_code, 0, 0, 2, JobCheck::error_code, true);
-    add_pdo(a, rpdo_sequence(x.layout, x.node));
-    add_pdo(a, tpdo_sequence(x.layout, x.node));
-    if (x.layout.disable_other_tpdos)
-      for (int n = 1; n <= 4; ++n)
-        if (n != x.layout.tpdo)
-          add_optional(a, static_cast<std::uint16_t>(pdo::tpdo_communication + n - 1), 1,
-                       cob::tpdo(n, x.node) | pdo::not_valid, 4);
-    add_job(a, object::modes_of_operation, 0, static_cast<std::uint8_t>(operation_mode::profile_position), 1);
-    add_job(a, object::modes_of_operation_display, 0, 0, 1, JobCheck::mode_display, true);
-    add_optional(a, object::software_position_limit, 1, u32(limits.min_position[a]), 4);
-    add_optional(a, object::software_position_limit, 2, u32(limits.max_position[a]), 4);
-    add_optional(a, object::max_profile_velocity, 0, u32(limits.max_velocity[a]), 4);
-    add_job(a, object::profile_velocity, 0, u32(limits.max_velocity[a]), 4, JobCheck::velocity);
-    add_job(a, object::profile_acceleration, 0, u32(limits.max_acceleration[a]), 4, JobCheck::acceleration);
-    x.has_deceleration = add_optional(a, object::profile_deceleration, 0, u32(limits.max_acceleration[a]), 4,
-                                      JobCheck::deceleration);
-    add_optional(a, object::quick_stop_option_code, 0, config_.quick_stop_option, 2);
-    const double quick =
-        static_cast<double>(limits.max_acceleration[a]) * config_.quick_stop_deceleration_factor;
-    add_optional(a, object::quick_stop_deceleration, 0,
-                 u32(std::min<double>(quick, std::numeric_limits<std::uint32_t>::max())), 4);
-    add_optional(a, object::abort_connection_option_code, 0,
-                 static_cast<std::uint16_t>(config_.abort_connection_option), 2);
-    add_optional(a, object::position_window, 0, u32(config_.target_window), 4);
-    x.consumer_count = x.consumer_sub = x.consumer_free = 0;
-    if (!add_optional(a, object::consumer_heartbeat_time, 0, 0, 1, JobCheck::consumer_count, true))
-      finish_heartbeat_jobs(a);
+    add_identity_jobs(a);
+    if (mode_decided_) add_configuration_jobs(a);
   }
   set_phase(ControllerPhase::configuring, now_ns);
+}
+
+inline void Controller::add_identity_jobs(int a) noexcept {
+  const AxisState& x = axes_[a];
+  add_job(a, object::device_type, 0, 0, 4, JobCheck::device_type, true);
+  if (!(x.setup && x.setup->objects.known))  // no EDS: the required objects must answer
+    for (const std::uint16_t index : required_objects)
+      if (index != object::device_type) add_job(a, index, 0, 0, 4, JobCheck::probe, true);
+  add_optional(a, object::supported_drive_modes, 0, 0, 4, JobCheck::supported_modes, true);
+  add_optional(a, object::error_register, 0, 0, 1, JobCheck::error_register, true);
+  add_optional(a, object::error_code, 0, 0, 2, JobCheck::error_code, true);
+}
+
+inline void Controller::add_configuration_jobs(int a) noexcept {
+  const DriveLimits& limits = table_.limits;
+  AxisState& x = axes_[a];
+  const auto u32 = [](std::int64_t v) { return static_cast<std::uint32_t>(v); };
+  add_pdo(a, rpdo_sequence(x.layout, x.node));
+  add_pdo(a, tpdo_sequence(x.layout, x.node));
+  if (x.layout.disable_other_tpdos)
+    for (int n = 1; n <= 4; ++n)
+      if (n != x.layout.tpdo)
+        add_optional(a, static_cast<std::uint16_t>(pdo::tpdo_communication + n - 1), 1,
+                     cob::tpdo(n, x.node) | pdo::not_valid, 4);
+  add_job(a, object::modes_of_operation, 0, run_mode(), 1);
+  add_job(a, object::modes_of_operation_display, 0, 0, 1, JobCheck::mode_display, true);
+  if (continuous_) {  // the interpolation period is the SYNC period (validated: whole ms)
+    add_optional(a, object::interpolation_time_period, 1, u32(config_.sync_period_ns / 1'000'000), 1);
+    add_optional(a, object::interpolation_time_period, 2, static_cast<std::uint8_t>(-3), 1);
+    add_optional(a, object::following_error_window, 0, u32(config_.following_error_window), 4);
+  }
+  add_optional(a, object::software_position_limit, 1, u32(limits.min_position[a]), 4);
+  add_optional(a, object::software_position_limit, 2, u32(limits.max_position[a]), 4);
+  add_optional(a, object::max_profile_velocity, 0, u32(limits.max_velocity[a]), 4);
+  if (!continuous_) {  // CSP has no profile; 0x6084 is only its halt ramp, written once
+    add_job(a, object::profile_velocity, 0, u32(limits.max_velocity[a]), 4, JobCheck::velocity);
+    add_job(a, object::profile_acceleration, 0, u32(limits.max_acceleration[a]), 4, JobCheck::acceleration);
+  }
+  x.has_deceleration = add_optional(a, object::profile_deceleration, 0, u32(limits.max_acceleration[a]), 4,
+                                    JobCheck::deceleration);
+  add_optional(a, object::quick_stop_option_code, 0, config_.quick_stop_option, 2);
+  const double quick =
+      static_cast<double>(limits.max_acceleration[a]) * config_.quick_stop_deceleration_factor;
+  add_optional(a, object::quick_stop_deceleration, 0,
+               u32(std::min<double>(quick, std::numeric_limits<std::uint32_t>::max())), 4);
+  add_optional(a, object::abort_connection_option_code, 0,
+               static_cast<std::uint16_t>(config_.abort_connection_option), 2);
+  add_optional(a, object::position_window, 0, u32(config_.target_window), 4);
+  x.consumer_count = x.consumer_sub = x.consumer_free = 0;
+  if (!add_optional(a, object::consumer_heartbeat_time, 0, 0, 1, JobCheck::consumer_count, true))
+    finish_heartbeat_jobs(a);
+}
+
+// Continuous asked for and every drive has said what it is: CSP if all of them have it (0x6502
+// bit 7), else the whole run in profile position, each drive without it named (drives cannot mix
+// modes in one synchronised motion). Online waypoints need CSP: without it the bring-up fails.
+inline void Controller::decide_motion(std::int64_t now_ns) noexcept {
+  continuous_ = true;
+  for (const AxisState& x : axes_)
+    if (!(x.modes_read && (x.modes & operation_mode::csp_supported_bit))) continuous_ = false;
+  if (!continuous_)
+    for (int a = 0; a < axes_count_; ++a) {
+      const AxisState& x = axes_[a];
+      if (x.modes_read && (x.modes & operation_mode::csp_supported_bit)) continue;
+      DriveNote n = axis_note(NoteKind::no_csp, a, object::supported_drive_modes, 0);
+      n.value = x.modes;
+      n.code = x.modes_read ? 0 : 1;
+      emit_note(n);
+      if (config_.online) {
+        Fault f = axis_fault(FaultClass::bring_up, a);
+        f.detail = "online waypoints need cyclic synchronous position (0x6502 bit 7) on every drive";
+        f.index = object::supported_drive_modes;
+        f.code = x.modes;
+        f.extra = operation_mode::csp_supported_bit;
+        fail(f, now_ns);
+        return;
+      }
+    }
+  for (int a = 0; a < axes_count_; ++a) {
+    const AxisState& x = axes_[a];
+    if (!continuous_ && x.modes_read && !(x.modes & 1u)) {
+      Fault f = axis_fault(FaultClass::bring_up, a);
+      f.detail = "the drive does not support profile position mode (0x6502 bit 0)";
+      f.index = object::supported_drive_modes;
+      f.code = x.modes;
+      f.extra = 1;
+      fail(f, now_ns);
+      return;
+    }
+  }
+  mode_decided_ = true;
+  for (int a = 0; a < axes_count_; ++a) add_configuration_jobs(a);
 }
 
 inline void Controller::begin_starting(std::int64_t now_ns) noexcept {

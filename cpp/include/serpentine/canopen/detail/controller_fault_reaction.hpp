@@ -8,16 +8,23 @@
 
 namespace serpentine::canopen {
 
-inline void Controller::fail(Fault f, std::int64_t now_ns) noexcept {
+inline void Controller::fail(Fault f, std::int64_t now_ns, bool quick_stop) noexcept {
   if (fault_ || phase_ == ControllerPhase::completed || phase_ == ControllerPhase::stopped) {
     ++stats_.suppressed_faults;
+    // A fault while a halt brakes through the stream: no more set-points, quick stop now.
+    if (braking_ && reaction_of(f.kind) == Reaction::quick_stop) escalate_to_quick_stop(now_ns);
     return;
   }
   f.time_ns = now_ns;
   f.step = step_;
   f.phase = phase_;
   // Before NMT start no drive takes a PDO, and this session has commanded nothing.
-  f.reaction = phase_ < ControllerPhase::starting ? Reaction::none : reaction_of(f.kind);
+  f.reaction = phase_ < ControllerPhase::starting ? Reaction::none
+               : quick_stop                       ? Reaction::quick_stop
+                                                  : reaction_of(f.kind);
+  // Continuous: a halt brakes along the path through the stream (within the axes' limits), the
+  // drives kept in CSP and watched as while streaming; standstill is confirmed after it.
+  const bool brake = f.reaction == Reaction::halt && phase_ == ControllerPhase::streaming && active_;
   fault_ = f;
   // Nothing queued before the fault may leave after it: no new set-point, no SDO.
   tx_head_ = 0;
@@ -30,7 +37,7 @@ inline void Controller::fail(Fault f, std::int64_t now_ns) noexcept {
     x.sdo.reset();
     x.still = false;
     x.quiet = 0;
-    x.enabled = false;
+    x.enabled = x.enabled && brake;
   }
   if (observer_) observer_->fault_raised(fault_);
   stop_deadline_ns_ = now_ns + config_.stop_timeout_ns;
@@ -38,9 +45,32 @@ inline void Controller::fail(Fault f, std::int64_t now_ns) noexcept {
     set_phase(ControllerPhase::stopped, now_ns);
     return;
   }
+  if (brake) {
+    begin_braking();
+    set_phase(ControllerPhase::stopping, now_ns);
+    return;
+  }
   const std::uint16_t word = reaction_controlword();
   for (int a = 0; a < axes_count_; ++a) command(a, word, axes_[a].target);
   set_phase(ControllerPhase::stopping, now_ns);
+}
+
+// A fault while a halt brakes through the stream: the reaction becomes the quick stop, every
+// set-point not yet sent is dropped.
+inline void Controller::escalate_to_quick_stop(std::int64_t now_ns) noexcept {
+  braking_ = false;
+  fault_.reaction = Reaction::quick_stop;
+  tx_head_ = 0;
+  tx_count_ = 0;
+  syncs_in_queue_ = 0;
+  tx_blocked_since_ns_ = -1;
+  for (AxisState& x : axes_) {
+    x.enabled = false;
+    x.still = false;
+    x.quiet = 0;
+  }
+  for (int a = 0; a < axes_count_; ++a) command(a, controlword::quick_stop, axes_[a].target);
+  stop_deadline_ns_ = now_ns + config_.stop_timeout_ns;
 }
 
 inline std::uint16_t Controller::reaction_controlword() const noexcept {
@@ -139,6 +169,7 @@ inline void Controller::diagnose_emcy(int a, std::int64_t now_ns) noexcept {
 }
 
 inline void Controller::tick_stopping(std::int64_t now_ns) noexcept {
+  if (braking_ && !tick_braking(now_ns)) return;
   const bool halt = fault_.reaction == Reaction::halt;
   bool all = true;
   for (int a = 0; a < axes_count_; ++a) {

@@ -57,6 +57,10 @@ inline ControllerStatus Controller::tick(std::int64_t now_ns) noexcept {
   now_ns_ = now_ns;
   if (phase_ == ControllerPhase::idle) return ControllerStatus::running;
   produce_cyclic(now_ns);
+  if (cycle_due_) {  // continuous: one set-point per axis every SYNC period
+    cycle_due_ = false;
+    if (phase_ == ControllerPhase::streaming || braking_) stream_period(now_ns);
+  }
   watch_heartbeats(now_ns);
   watch_pdos(now_ns);
   if (phase_ != ControllerPhase::stopping && phase_ != ControllerPhase::stopped &&
@@ -70,7 +74,12 @@ inline ControllerStatus Controller::tick(std::int64_t now_ns) noexcept {
       if (now_ns >= phase_deadline_ns_) begin_configuring(now_ns);
       break;
     case ControllerPhase::configuring:
-      if (all_jobs_done()) begin_starting(now_ns);
+      if (all_jobs_done()) {
+        if (mode_decided_)
+          begin_starting(now_ns);
+        else
+          decide_motion(now_ns);
+      }
       break;
     case ControllerPhase::starting:
       tick_starting(now_ns);
@@ -83,6 +92,9 @@ inline ControllerStatus Controller::tick(std::int64_t now_ns) noexcept {
       break;
     case ControllerPhase::moving:
       tick_moving(now_ns);
+      break;
+    case ControllerPhase::streaming:
+      tick_streaming(now_ns);
       break;
     case ControllerPhase::holding:
       if (recorded_step_ >= step_) {
@@ -203,6 +215,7 @@ inline void Controller::produce_cyclic(std::int64_t now_ns) noexcept {
       ++stats_.syncs_skipped;
     next_sync_ns_ += config_.sync_period_ns;
     if (next_sync_ns_ <= now_ns) next_sync_ns_ = now_ns + config_.sync_period_ns;
+    cycle_due_ = continuous_;
   }
 }
 
@@ -271,6 +284,8 @@ inline void Controller::on_tpdo1(int a, const CanFrame& frame, std::int64_t now_
   x.tpdo_sync = syncs_sent_;
   x.sync_answered = true;
   if (!x.enabled) return;
+  if (phase_ == ControllerPhase::streaming) check_following(a, now_ns);
+  if (fault_) return;
   const DriveState state = decode_statusword(x.statusword);
   if (state == DriveState::fault || state == DriveState::fault_reaction_active) {
     Fault f = axis_fault(FaultClass::drive_fault, a);

@@ -159,18 +159,19 @@ inline void Controller::job_done(int a, const SdoJob& job, std::uint32_t value,
       }
       break;
     case JobCheck::mode_display:
-      if ((value & 0xFF) != static_cast<std::uint8_t>(operation_mode::profile_position)) {
+      if ((value & 0xFF) != run_mode()) {
         if (now_ns < x.mode_deadline_ns) {  // real drives take a while to switch: ask again
           --x.job_next;
           x.poll_due_ns = now_ns + config_.sync_period_ns;
           break;
         }
         Fault f = axis_fault(FaultClass::bring_up, a);
-        f.detail = "the drive did not take profile position mode";
+        f.detail = continuous_ ? "the drive did not take cyclic synchronous position mode"
+                               : "the drive did not take profile position mode";
         f.elapsed_ns = config_.mode_timeout_ns;
         f.index = object::modes_of_operation_display;
         f.code = value;
-        f.extra = 1;
+        f.extra = run_mode();
         fail(f, now_ns);
       }
       break;
@@ -202,7 +203,10 @@ inline void Controller::job_done(int a, const SdoJob& job, std::uint32_t value,
     case JobCheck::probe:
       break;
     case JobCheck::supported_modes:
-      if (!(value & 1u)) {
+      x.modes = value;
+      x.modes_read = true;
+      // Continuous: judged with every drive's answer (decide_motion).
+      if (config_.motion == MotionMode::profile_position && !(value & 1u)) {
         Fault f = axis_fault(FaultClass::bring_up, a);
         f.detail = "the drive does not support profile position mode (0x6502 bit 0)";
         f.index = job.index;

@@ -48,6 +48,10 @@ inline void Controller::begin_step(int k, std::int64_t now_ns) noexcept {
         }
       }
     }
+    if (continuous_) {  // streamed from where the axes are (detail/controller_stream.hpp)
+      begin_streaming(now_ns);
+      return;
+    }
   }
   for (int a = 0; a < axes_count_; ++a) {
     AxisState& x = axes_[a];
