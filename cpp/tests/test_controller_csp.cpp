@@ -4,6 +4,7 @@
 // passed, and the online waypoints of the teleop executor.
 
 #include "controller_bench.hpp"
+#include "serpentine/trajectory.hpp"
 
 using namespace controller_test;
 
@@ -186,4 +187,97 @@ TEST(ControllerCsp, OnlineWaypointsArePassedHaltedResumedAndFinished) {
   ASSERT_EQ(bench.run(10'000), ControllerStatus::completed) << bench.fault_text();
   for (std::size_t a = 0; a < bench.net.size(); ++a)
     EXPECT_EQ(bench.net[a].position_actual(), plan.target(4, static_cast<int>(a))) << "axis " << a;
+}
+
+namespace {
+
+const Plan& plan30() {
+  static const Plan plan = test::make_plan(30);
+  return plan;
+}
+
+}  // namespace
+
+// The controller pushes the rows as its window has room, as time_parametrise does: the steps
+// complete a SYNC or two after the offline trajectory passes them, so a plan file's times are
+// the controller's.
+TEST(ControllerCsp, StepsCompleteWhenTimeParametrisePassesThem) {
+  const Plan& plan = plan30();
+  const ControllerConfig config = continuous_config();
+  Bench bench(plan, config, csp_drives(plan));
+  std::vector<std::int64_t> completed_ns;
+  bench.recorder.on_step = [&](int) { completed_ns.push_back(bench.now); };
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  ASSERT_EQ(completed_ns.size(), static_cast<std::size_t>(plan.steps()));
+  const SetPointTable table = set_point_table(plan);
+  StreamOptions options = config.stream;
+  options.period = config.sync_period_ns * 1e-9;
+  const Trajectory offline =
+      time_parametrise(table.limits.max_velocity, table.limits.max_acceleration,
+                       Eigen::MatrixXd(table.target.transpose().cast<double>()), options);
+  ASSERT_EQ(offline.pass_time.size(), completed_ns.size());
+  const double period = options.period;
+  for (int k = 2; k < plan.steps(); ++k) {
+    const double online = (completed_ns[k] - completed_ns[1]) * 1e-9;
+    const double expected = offline.pass_time[k] - offline.pass_time[1];
+    EXPECT_NEAR(online, expected, 2 * period) << "step " << k;
+  }
+  std::cout << "plan of " << plan.steps() << " steps: " << (completed_ns.back() - completed_ns[0]) * 1e-6
+            << " ms from step 0 to the last (time_parametrise " << offline.duration * 1e3 << " ms)\n";
+}
+
+// hold_after_step: the stream is never given a step past the last recorded + lookahead; a stall
+// in the history brings the arm to rest at the last step whose path is final (one before the
+// last given), and it goes on when the rows are durable.
+TEST(ControllerCsp, HoldAfterStepGatesTheStreamByRecordedStepsAndLookahead) {
+  const Plan& plan = plan30();
+  ControllerConfig config = continuous_config();
+  config.hold_after_step = true;
+  config.lookahead = 3;
+  Bench bench(plan, config, csp_drives(plan));
+  int recorded = -1;
+  bool stall = true;
+  bench.recorder.on_step = [&](int step) {
+    EXPECT_LE(step, recorded + config.lookahead) << "a step beyond recorded + lookahead was streamed";
+    if (!(stall && step >= 10)) bench.controller.step_recorded(recorded = step);
+  };
+  ASSERT_TRUE(bench.run_until([&] { return bench.controller.completed_step() == 8 + config.lookahead; }))
+      << bench.fault_text();
+  for (int i = 0; i < 1000; ++i) bench.cycle();  // the history stalls for a second
+  EXPECT_EQ(bench.controller.completed_step(), 8 + config.lookahead);
+  std::vector<std::int32_t> at;
+  for (std::size_t a = 0; a < bench.net.size(); ++a) at.push_back(bench.net[a].position_actual());
+  for (int i = 0; i < 100; ++i) bench.cycle();
+  for (std::size_t a = 0; a < bench.net.size(); ++a) {
+    EXPECT_EQ(bench.net[a].position_actual(), at[a]) << "axis " << a << ": at rest during the stall";
+    EXPECT_EQ(at[a], plan.target(8 + config.lookahead, static_cast<int>(a)));
+  }
+  stall = false;
+  for (int k = recorded + 1; k <= bench.controller.completed_step(); ++k)
+    bench.controller.step_recorded(recorded = k);
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  EXPECT_EQ(bench.controller.completed_step(), plan.steps() - 1);
+}
+
+// The arm moves through the plan: between the first and the last step no SYNC period where the
+// stream stands still, and (on this plan, whose axes all run monotonically) no axis stops.
+TEST(ControllerCsp, NoAxisStopsMidPath) {
+  const Plan& plan = plan30();
+  Bench bench(plan, continuous_config(), csp_drives(plan));
+  Controller& ctl = bench.controller;
+  int stops = 0, samples = 0;
+  std::int64_t last_sync = -1;
+  bench.every_cycle = [&] {
+    if (ctl.phase() != ControllerPhase::streaming || ctl.completed_step() < 1 ||
+        ctl.completed_step() >= plan.steps() - 2)
+      return;
+    if (static_cast<std::int64_t>(ctl.stats().syncs_sent) == last_sync) return;
+    last_sync = static_cast<std::int64_t>(ctl.stats().syncs_sent);
+    ++samples;
+    for (int a = 0; a < ctl.axes(); ++a)
+      if (ctl.set_point_velocity(a) == 0.0) ++stops;
+  };
+  ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
+  EXPECT_GT(samples, 50);
+  EXPECT_EQ(stops, 0);
 }

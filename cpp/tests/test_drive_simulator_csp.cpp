@@ -120,6 +120,38 @@ TEST(DriveSimulatorCsp, QuickStopRampsDownFromTheCspVelocity) {
   EXPECT_EQ(d.sim.demand_velocity(), 0.0);
 }
 
+TEST(DriveSimulatorCsp, HaltRampsDownWithTheProfileDecelerationAndIgnoresSetPoints) {
+  Drive d{csp_drive()};
+  d.enable_csp();
+  ASSERT_EQ(d.write(0x6084, 0, 100'000, 4), 0u);
+  std::int32_t target = 0;
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_EQ(d.write(0x607A, 0, static_cast<std::uint32_t>(target += 40), 4), 0u);  // 40000 counts/s
+    d.step(1 * ms);
+  }
+  ASSERT_EQ(d.write(0x607A, 0, static_cast<std::uint32_t>(target += 40), 4), 0u);
+  d.step(ms / 2);
+  const double v = d.sim.demand_velocity(), p = d.sim.demand_position();
+  ASSERT_EQ(d.write(0x6040, 0, 0x10F, 2), 0u);  // halt
+  EXPECT_EQ(d.sim.drive_state(), DriveState::operation_enabled);
+  d.step(ms / 10);
+  EXPECT_NEAR(d.sim.demand_velocity(), v - 100'000.0 * 1e-4, 1.0) << "a ramp with 0x6084, not a jump";
+  for (int k = 0; k < 600; ++k) {
+    ASSERT_EQ(d.write(0x607A, 0, static_cast<std::uint32_t>(target += 40), 4), 0u);  // ignored
+    d.step(1 * ms);
+  }
+  EXPECT_NEAR(d.sim.demand_position(), p + v * v / (2 * 100'000.0), 1.0);
+  EXPECT_EQ(d.sim.demand_velocity(), 0.0);
+  EXPECT_TRUE(d.sim.statusword() & statusword::target_reached) << "bit 10: halted and still";
+  EXPECT_FALSE(d.sim.statusword() & statusword::following_error);
+  // Released: CSP takes set-points again, from where the halt left the axis.
+  const std::int32_t at = d.sim.position_actual();
+  ASSERT_EQ(d.write(0x6040, 0, 0x0F, 2), 0u);
+  ASSERT_EQ(d.write(0x607A, 0, static_cast<std::uint32_t>(at + 30), 4), 0u);
+  d.step(1 * ms);
+  EXPECT_EQ(d.sim.position_actual(), at + 30);
+}
+
 // The stream's set-points, one per 1 ms SYNC, become the drive's motion: velocity-continuous,
 // at rest on the last waypoint, never a following error.
 TEST(DriveSimulatorCsp, FollowsASetPointStreamWithoutError) {

@@ -41,6 +41,10 @@ struct Trajectory {
   /// Samples n with 0 < n < last where every axis is at rest: stops mid-path (0 for a plan
   /// without a reversal of every axis at once).
   int stops = 0;
+  /// s, per set-point: the end of the period in which the axes passed it (0 for the first, and
+  /// for a set-point equal to the one before it, that one's); the Controller's continuous mode
+  /// completes step k a SYNC or two after its pass_time[k] (controller_stream.hpp).
+  std::vector<double> pass_time;
 };
 
 /// The trajectory through the columns of `setpoints` (axes x K, counts), within `max_velocity`
@@ -59,8 +63,15 @@ Trajectory time_parametrise(const V& max_velocity, const A& max_acceleration,
     }
   options.capacity = static_cast<int>(std::max<Eigen::Index>(2, setpoints.cols() + 1));
   SetpointStream stream(max_velocity, max_acceleration, setpoints.col(0), options);
-  for (Eigen::Index k = 1; k < setpoints.cols(); ++k) stream.push(setpoints.col(k));
+  std::vector<Eigen::Index> waypoint(static_cast<std::size_t>(setpoints.cols()), 0);  // of each set-point
+  Eigen::Index pushed = 0;
+  for (Eigen::Index k = 1; k < setpoints.cols(); ++k) {
+    if (stream.push(setpoints.col(k)) == StreamStatus::ok) ++pushed;
+    waypoint[static_cast<std::size_t>(k)] = pushed;
+  }
   stream.end();
+  std::vector<double> passed_at(static_cast<std::size_t>(pushed) + 1, 0.0);  // of each waypoint
+  Eigen::Index passed = 0;
   const Eigen::Index axes = setpoints.rows();
   std::vector<double> p(setpoints.col(0).data(), setpoints.col(0).data() + axes), v(axes, 0.0);
   Eigen::VectorXd position(axes), velocity(axes);
@@ -70,6 +81,8 @@ Trajectory time_parametrise(const V& max_velocity, const A& max_acceleration,
   for (long n = 0; !stream.idle(); ++n) {
     if (n == most_periods) throw std::runtime_error("time_parametrise: no end after 1e8 periods");
     stream.next(position, velocity);
+    for (; passed < pushed - stream.pending(); ++passed)
+      passed_at[static_cast<std::size_t>(passed) + 1] = stream.time();
     if (!stream.moving() && !stream.idle()) ++out.stops;
     p.insert(p.end(), position.data(), position.data() + axes);
     v.insert(v.end(), velocity.data(), velocity.data() + axes);
@@ -78,6 +91,7 @@ Trajectory time_parametrise(const V& max_velocity, const A& max_acceleration,
   out.positions = Eigen::Map<Eigen::MatrixXd>(p.data(), axes, samples);
   out.velocities = Eigen::Map<Eigen::MatrixXd>(v.data(), axes, samples);
   out.duration = stream.rest_time();
+  for (const Eigen::Index w : waypoint) out.pass_time.push_back(passed_at[static_cast<std::size_t>(w)]);
   return out;
 }
 

@@ -289,6 +289,10 @@ class Controller {
   bool continuous() const noexcept { return continuous_; }
   /// Continuous: the last set-point sent to an axis (counts), and the stream's time (s).
   std::int64_t set_point(int axis) const noexcept { return axes_[axis].target; }
+  /// Continuous: the stream's velocity of an axis at that set-point, counts/s (0 otherwise).
+  double set_point_velocity(int axis) const noexcept {
+    return active_ && stream_velocity_.size() > axis ? stream_velocity_[axis] : 0.0;
+  }
   double stream_time() const noexcept { return active_ ? active_->time() : 0.0; }
   /// Continuous: the stream brakes a halt (operator stop, history failure) along the path.
   bool braking() const noexcept { return braking_; }

@@ -37,7 +37,8 @@
 //   the following error: statusword bit 13 and EMCY 0x8611 when the part of the previous
 //   set-point not reached when the next arrives exceeds 0x6065). A target outside 0x607D is
 //   clamped to it (statusword bit 11). Statusword bit 12 = following the command. Quick stop
-//   ramps down from the current CSP velocity with 0x6085 (or 0x6084); halt is not modelled.
+//   ramps down from the current CSP velocity with 0x6085 (or 0x6084); halt (bit 8) ramps down
+//   with 0x6084 and ignores set-points while it is set.
 // - Motion is closed-form in time, so results do not depend on how often `tick` is called.
 //
 // Nothing allocates after construction and nothing throws: the outbox is a fixed array.
@@ -351,6 +352,7 @@ class DriveSimulator {
   MotionSample current_motion(std::int64_t now_ns) const noexcept;
   void csp_hold(std::int64_t now_ns, double position) noexcept;
   void csp_command(std::int64_t now_ns) noexcept;
+  void apply_csp_halt(std::uint16_t word, std::int64_t now_ns) noexcept;
   bool following_error_active() const noexcept;
   void update_following_error(std::int64_t now_ns) noexcept;
   DriveConfig config_;

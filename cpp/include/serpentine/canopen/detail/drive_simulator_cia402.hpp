@@ -53,6 +53,10 @@ inline void DriveSimulator::apply_controlword(std::uint16_t word, std::int64_t n
 
 inline void DriveSimulator::apply_profile_position_bits(std::uint16_t previous, std::uint16_t word,
                                                         std::int64_t now_ns) noexcept {
+  if (mode_ == operation_mode::cyclic_synchronous_position) {
+    apply_csp_halt(word, now_ns);
+    return;
+  }
   if (mode_ != operation_mode::profile_position) {
     set_point_acknowledged_ = false;
     return;

@@ -11,7 +11,7 @@ namespace serpentine::canopen {
 
 // The demand now: the CSP interpolation while it drives the axis, else the profile's.
 inline MotionSample DriveSimulator::current_motion(std::int64_t now_ns) const noexcept {
-  if (!in_csp()) return profile_.at(now_ns);
+  if (!in_csp() || halted_) return profile_.at(now_ns);
   MotionSample sample;
   if (now_ns >= csp_end_ns_ || csp_end_ns_ <= csp_start_ns_) {
     sample.position = csp_to_;
@@ -33,8 +33,27 @@ inline void DriveSimulator::csp_hold(std::int64_t now_ns, double position) noexc
   csp_lag_ = 0.0;
 }
 
-// 0x607A was written in CSP: interpolate to it over one period from the demand now.
+// Halt (controlword bit 8) in CSP: from the interpolation's position and velocity down with
+// 0x6084, and set-points are ignored while it is set; released, CSP resumes from rest there.
+inline void DriveSimulator::apply_csp_halt(std::uint16_t word, std::int64_t now_ns) noexcept {
+  const bool halt = word & controlword::halt;
+  if (halt && !halted_) {
+    const MotionSample here = current_motion(now_ns);
+    profile_.plan_stop(now_ns, here.position, here.velocity, profile_deceleration_);
+    halted_ = true;
+  } else if (!halt && halted_) {
+    const double here = profile_.at(now_ns).position;
+    halted_ = false;
+    csp_hold(now_ns, here);
+    profile_.hold(here);
+  }
+  update_motion(now_ns);
+}
+
+// 0x607A was written in CSP: interpolate to it over one period from the demand now (not while
+// halted: the set-point is ignored).
 inline void DriveSimulator::csp_command(std::int64_t now_ns) noexcept {
+  if (halted_) return;
   const MotionSample here = current_motion(now_ns);
   csp_lag_ = std::abs(csp_to_ - here.position);  // the previous set-point's unreached part
   std::int64_t target = target_position_;
