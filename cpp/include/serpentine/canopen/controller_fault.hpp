@@ -8,7 +8,8 @@
 //   emcy                an EMCY with an error code other than 0x0000 (error reset)
 //   drive_fault         statusword fault / fault reaction active, or an enabled drive leaving
 //                       operation enabled by itself
-//   following_error     statusword bit 13, or EMCY 0x8611
+//   following_error     statusword bit 13, or EMCY 0x8611; continuous: |0x6064 - the set-point
+//                       sent the SYNC before| beyond `following_error_window` (own check)
 //   sdo_abort           an SDO abort from a drive, or a malformed SDO answer
 //   sdo_timeout         no SDO answer within `sdo_timeout_ns` (an abort is sent to the drive)
 //   bus_error           bus-off, error passive, controller overflow, the bus closed or failing
@@ -17,7 +18,9 @@
 //                       controller's own queue full
 //   unexpected_boot_up  a boot-up of a drive once its configuration began (after the settle
 //                       time), or a heartbeat state other than operational while the steps run
-//   step_overrun        a step not done within duration + end tolerance + margin
+//   step_overrun        a step not done within duration + end tolerance + margin; continuous: an
+//                       axis not within target_window of the waypoint the stream stopped on by
+//                       end tolerance + margin + one SYNC period
 //   bring_up            not a CiA 402 drive, mode not taken, an FSA transition not made in time,
 //                       a fault after the drive's one fault reset, the bring-up deadline passed
 //   set_point_refused   no set-point acknowledge in time (bit 11: outside the software limits)
@@ -230,7 +233,12 @@ inline std::size_t describe_fault(const Fault& f, char* out, std::size_t size) n
                         state_text(f.code), sep, f.detail);
       break;
     case FaultClass::following_error:
-      if (f.index == object::statusword)
+      if (f.index == object::position_actual)
+        n = std::snprintf(out, size,
+                          "%s: %s at %lld counts, %lld from the set-point %lld sent the SYNC before "
+                          "(following_error_window %u counts; the controller's own check)",
+                          name, who, value, std::llabs(value - expected), expected, f.extra);
+      else if (f.index == object::statusword)
         n = std::snprintf(out, size, "%s: %s reports statusword 0x%04X (bit 13) at position %lld", name, who,
                           f.code, value);
       else
@@ -265,11 +273,16 @@ inline std::size_t describe_fault(const Fault& f, char* out, std::size_t size) n
         n = std::snprintf(out, size, "%s: %s rebooted and lost its configuration", name, who);
       break;
     case FaultClass::step_overrun:
-      n = std::snprintf(
-          out, size,
-          "%s: step %d not done %lld ms after its set-points (planned %lld ms plus tolerance and "
-          "margin); %s at %lld counts, target %lld",
-          name, f.step, ms, static_cast<long long>(f.code), who, value, expected);
+      if (*f.detail)  // continuous: the stream stopped on the step's waypoint
+        n = std::snprintf(out, size,
+                          "%s: step %d: %s at %lld counts, target %lld, %lld ms after the stream stopped: %s",
+                          name, f.step, who, value, expected, ms, f.detail);
+      else
+        n = std::snprintf(
+            out, size,
+            "%s: step %d not done %lld ms after its set-points (planned %lld ms plus tolerance and "
+            "margin); %s at %lld counts, target %lld",
+            name, f.step, ms, static_cast<long long>(f.code), who, value, expected);
       break;
     case FaultClass::bring_up:
       if (f.index == object::controlword)

@@ -140,8 +140,8 @@ inline void Controller::check_following(int a, std::int64_t now_ns) noexcept {
   Fault f = axis_fault(FaultClass::following_error, a);
   f.value = x.position;
   f.expected = x.sent[slot];
+  f.index = object::position_actual;  // the controller's own check (controller_fault.hpp)
   f.extra = static_cast<std::uint32_t>(config_.following_error_window);
-  f.detail = "|0x6064 - set-point| beyond following_error_window (the controller's own check)";
   fail(f, now_ns);
 }
 
@@ -193,7 +193,7 @@ inline void Controller::confirm_passes(std::int64_t now_ns) noexcept {
         f.value = x.position;
         f.expected = x.target;
         f.elapsed_ns = now_ns - p.time_ns;
-        f.detail = "not within target_window of the waypoint the stream stopped on";
+        f.detail = "not within target_window of the waypoint";
         fail(f, now_ns);
         return;
       }
