@@ -185,6 +185,22 @@ TEST(ControllerCspFaults, AFaultWhileAHaltBrakesBecomesAQuickStop) {
   }
 }
 
+TEST(ControllerCspFaults, AQuickStopRequestedWhileAHaltBrakesIsTaken) {
+  MidPath run;
+  run.run([&] {
+    run.bench.controller.request_stop(run.bench.now, "SIGINT");
+    run.bench.cycle();
+    ASSERT_TRUE(run.bench.controller.braking());
+    run.bench.controller.request_quick_stop(run.bench.now, "quick stop button");
+  });
+  EXPECT_EQ(run.bench.controller.fault().reaction, Reaction::quick_stop);
+  const auto rpdos = run.rpdos_after();
+  for (std::size_t a = 0; a < rpdos.size(); ++a) {
+    ASSERT_FALSE(rpdos[a].empty());
+    EXPECT_EQ(rpdos[a].back().first, controlword::quick_stop) << "axis " << a;
+  }
+}
+
 // The last step must be within target_window by the stream's rest time + end tolerance + margin.
 TEST(ControllerCspFaults, TheLastStepOverrunsWhenAnAxisDoesNotArrive) {
   Bench bench(plan30(), continuous_config(), csp_drives(plan30()));

@@ -28,7 +28,7 @@ using canopen::FaultClass;
 namespace {
 
 struct Options {
-  std::string command, plan, bus, history, dry_run;
+  std::string command, plan, bus, history, dry_run, motion = "profile";
   bool rt = false, approach = false;
   long steps = -1, cycle_us = 1000, sync_ms = 10;
   long heartbeat_ms = 100, sdo_timeout_ms = 100, pdo_timeout_ms = -1, step_margin_ms = 100,
@@ -133,6 +133,7 @@ ControllerConfig controller_config(const Options& o) {
       {o.sync_ms, o.heartbeat_ms, o.sdo_timeout_ms, o.pdo_timeout_ms, o.step_margin_ms, o.tx_deadline_ms});
   c.approach_start = o.approach;
   c.last_step = o.steps > 0 ? static_cast<int>(o.steps - 1) : -1;
+  if (o.command == "run" && o.motion == "continuous") c.motion = canopen::MotionMode::continuous;
   return c;
 }
 
@@ -215,7 +216,10 @@ struct Session {
 int open_session(const Options& o, const Plan& plan, const std::vector<std::int64_t>& positions, Session& s) {
   std::string error;
   if (!o.dry_run.empty()) {
-    s.network = std::make_unique<canopen::DriveNetwork>(simulated_drives(plan, positions));
+    std::vector<canopen::DriveConfig> drives = simulated_drives(plan, positions);
+    if (controller_config(o).motion == canopen::MotionMode::continuous)  // drives that have CSP
+      for (canopen::DriveConfig& d : drives) d.supported_modes |= canopen::operation_mode::csp_supported_bit;
+    s.network = std::make_unique<canopen::DriveNetwork>(drives);
     s.bus = std::make_unique<SimulatedBus>(*s.network);
     if (!s.log.open(o.dry_run, error)) {
       say("%s", error.c_str());
@@ -254,10 +258,12 @@ int execute(const Options& o, const Plan& plan, const ControllerConfig& config, 
   drain.start();
   install_stop_handlers();
   if (o.rt) say("real time: %s", enable_realtime(80).c_str());
-  say("%s on %s: steps 0..%d (step 0: the start), %d axes (nodes %d..%d), cycle %ld us, SYNC every %ld ms%s",
+  say("%s on %s: steps 0..%d (step 0: the start), %d axes (nodes %d..%d), cycle %ld us, SYNC every %ld "
+      "ms%s%s",
       what, session.bus->description(), controller->last_step(), plan.manipulator.axes(),
       plan.manipulator.node_id.minCoeff(), plan.manipulator.node_id.maxCoeff(), o.cycle_us, o.sync_ms,
-      options.virtual_time ? ", simulated time" : "");
+      options.virtual_time ? ", simulated time" : "",
+      config.motion == canopen::MotionMode::continuous ? ", continuous (CSP if every drive has it)" : "");
   Loop loop(*controller, *session.bus, recorder, options);
   const LoopReport report = loop.run();
   drain.finish();
@@ -418,6 +424,13 @@ void add_run_commands(CLI::App& app, Command& chosen) {
   run->add_option("--steps", o->steps, "run steps 0..N-1 only")
       ->type_name("N")
       ->check(whole_number(1, 100'000'000));
+  run->add_option("--motion", o->motion,
+                  "profile (default): stop-and-go, one profile position move per step; continuous: "
+                  "set-points streamed every SYNC in cyclic synchronous position through the steps without "
+                  "stopping (if any drive lacks CSP, 0x6502 bit 7, the whole run is profile position and "
+                  "says so)")
+      ->type_name("MODE")
+      ->check(CLI::IsMember({"profile", "continuous"}));
   add_bus_options(*run, *o);
   CLI::App* retract = app.add_subcommand(
       "retract", "move the arm back through the history's steps to the start, deleting each row left");

@@ -403,7 +403,11 @@ LoopReport Loop::run() noexcept {
     }
     check_start(now, report);
     if (recorder_.failed()) controller_.history_failed(now, "the history could not be written");
-    if (options_.virtual_time && controller_.phase() == ControllerPhase::holding)
+    // In simulated time the history keeps pace with the steps, so that a dry run is the same
+    // every time: stop-and-go waits in `holding`, a continuous stream by recorded step + lookahead.
+    if (options_.virtual_time &&
+        (controller_.phase() == ControllerPhase::holding ||
+         (controller_.continuous() && controller_.phase() == ControllerPhase::streaming)))
       recorder_.wait_for(controller_.completed_step());
     controller_.step_recorded(recorder_.recorded());
     const ControllerStatus status = controller_.tick(now);

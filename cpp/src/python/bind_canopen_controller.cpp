@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "arrays.hpp"
 #include "bind_canopen_common.hpp"
 #include "serpentine/canopen/plan_set_points.hpp"
 #include "serpentine/plan_file.hpp"
@@ -170,6 +171,12 @@ void bind_controller(py::module_& m) {
       .value("stopped", co::ControllerPhase::stopped);
   m.def("phase_name", &co::phase_name, py::arg("phase"));
 
+  py::enum_<co::MotionMode>(m, "MotionMode", "How the steps run on the drives (docs/design.md §9, §15).")
+      .value("profile_position", co::MotionMode::profile_position,
+             "stop-and-go: one profile position move per step (0x6060 = 1)")
+      .value("continuous", co::MotionMode::continuous,
+             "cyclic synchronous position (0x6060 = 8): a streamed set-point every SYNC");
+
   py::enum_<co::ControllerStatus>(m, "ControllerStatus", "What tick reports.")
       .value("running", co::ControllerStatus::running)
       .value("completed", co::ControllerStatus::completed, "every step done, drives disarmed")
@@ -217,7 +224,9 @@ void bind_controller(py::module_& m) {
       .def_readonly("bus_events", &co::ControllerStats::bus_events)
       .def_readonly("suppressed_faults", &co::ControllerStats::suppressed_faults, "Faults after the first.")
       .def_readonly("sdo_writes_skipped", &co::ControllerStats::sdo_writes_skipped,
-                    "Profile values the drive already had.");
+                    "Profile values the drive already had.")
+      .def_readonly("max_following_error", &co::ControllerStats::max_following_error,
+                    "Counts, continuous: the largest |0x6064 - set-point of the SYNC before| seen.");
 
   py::class_<co::ControllerConfig> cfg(m, "ControllerConfig",
                                        "Timing and policy of a run; times in ns unless the name says ms.");
@@ -288,6 +297,32 @@ void bind_controller(py::module_& m) {
   cfg.def_readwrite(
       "drives", &co::ControllerConfig::drives,
       "DriveSetup per node (PDO layout, objects from an EDS); other nodes: default PDOs, probed.");
+  cfg.def_readwrite(
+      "motion", &co::ControllerConfig::motion,
+      "MotionMode: continuous asks every drive for CSP (0x6502 bit 7); one without it makes the\n"
+      "whole run profile position (a note per such drive).");
+  controller_field(cfg, "following_error_window", &co::ControllerConfig::following_error_window, 0, i32_max,
+                   "Counts, continuous: 0x6065, and the controller's own |actual - set-point| check.");
+  cfg.def_property(
+      "stream_capacity", [](const co::ControllerConfig& c) { return c.stream.capacity; },
+      [](co::ControllerConfig& c, long long v) {
+        c.stream.capacity = checked<int>("stream_capacity", v, 0, 4096);
+      },
+      "Continuous: waypoints the set-point stream holds at once (its look-ahead window).");
+  cfg.def_property(
+      "stream_grid", [](const co::ControllerConfig& c) { return c.stream.grid; },
+      [](co::ControllerConfig& c, long long v) { c.stream.grid = checked<int>("stream_grid", v, 0, 4096); },
+      "Continuous: phase-plane grid points per segment.");
+  cfg.def_property(
+      "stream_margin", [](const co::ControllerConfig& c) { return c.stream.margin; },
+      [](co::ControllerConfig& c, double v) { c.stream.margin = v; },
+      "Continuous: share of every velocity and acceleration limit the stream uses, (0, 1].");
+  cfg.def_readwrite("online", &co::ControllerConfig::online,
+                    "Continuous: the waypoints come from push_waypoint(), not from the plan's rows.");
+  cfg.def_property(
+      "lookahead", [](const co::ControllerConfig& c) { return c.lookahead; },
+      [](co::ControllerConfig& c, long long v) { c.lookahead = checked<int>("lookahead", v, 0, i32_max); },
+      "Continuous with hold_after_step: no step past the last recorded + this is streamed.");
   cfg.def("validation_error", &co::ControllerConfig::validation_error,
           "Empty when usable, else what is wrong.");
   cfg.def("__copy__", [](const co::ControllerConfig& c) { return c; });
@@ -356,6 +391,66 @@ void bind_controller(py::module_& m) {
             h.get().request_stop(now_ns, h.keep(why));
           },
           py::arg("now_ns"), py::arg("why") = "", "Operator stop: halt every axis and stop.")
+      .def(
+          "request_quick_stop",
+          [](ControllerHandle& h, std::int64_t now_ns, const std::string& why) {
+            h.get().request_quick_stop(now_ns, h.keep(why));
+          },
+          py::arg("now_ns"), py::arg("why") = "",
+          "Operator quick stop: 0x02 on every axis (the fault reaction), then stop.")
+      .def(
+          "push_waypoint",
+          [](ControllerHandle& h, const Array& targets) {
+            require_shape("targets", targets, {h.get().axes()});
+            return serpentine::status_name(
+                h.get().push_waypoint(Eigen::Map<const Eigen::VectorXd>(targets.data(), targets.size())));
+          },
+          py::arg("targets"),
+          "Online: one more waypoint (absolute counts per axis), step `waypoints`. Returns 'ok' or why\n"
+          "not ('stream full: ...' push again later, 'waypoint equals the last one' no step, ...).")
+      .def(
+          "end_waypoints", [](ControllerHandle& h) { h.get().end_waypoints(); },
+          "Online: no more waypoints for now; the axes stop at the last one, within the limits.")
+      .def(
+          "halt_motion", [](ControllerHandle& h) { h.get().halt_motion(); },
+          "Online: brake along the path now, as hard as the limits allow.")
+      .def(
+          "resume_motion", [](ControllerHandle& h) { h.get().resume_motion(); },
+          "Online: go on along the path after halt_motion().")
+      .def(
+          "finish", [](ControllerHandle& h, std::int64_t now_ns) { h.get().finish(now_ns); },
+          py::arg("now_ns"),
+          "Online: the session is over; at rest on the last waypoint, disarm and complete.")
+      .def_property_readonly(
+          "waypoints", [](ControllerHandle& h) { return h.get().waypoints(); },
+          "Online: waypoints so far, the start included (the next push is this step).")
+      .def_property_readonly(
+          "streaming", [](ControllerHandle& h) { return h.get().streaming(); },
+          "Online: step 0 done and waypoints are taken.")
+      .def_property_readonly(
+          "continuous", [](ControllerHandle& h) { return h.get().continuous(); },
+          "After the bring-up: the steps stream in CSP (False: profile position, asked for or fallen back "
+          "to).")
+      .def_property_readonly(
+          "stream_time", [](ControllerHandle& h) { return h.get().stream_time(); },
+          "Continuous: the set-point stream's time, s.")
+      .def_property_readonly(
+          "braking", [](ControllerHandle& h) { return h.get().braking(); },
+          "Continuous: a halt brakes through the stream.")
+      .def(
+          "set_point",
+          [](ControllerHandle& h, long long a) {
+            check_axis(h.get(), a);
+            return h.get().set_point(static_cast<int>(a));
+          },
+          py::arg("axis"), "The last target (0x607A) sent to an axis, counts.")
+      .def(
+          "set_point_velocity",
+          [](ControllerHandle& h, long long a) {
+            check_axis(h.get(), a);
+            return h.get().set_point_velocity(static_cast<int>(a));
+          },
+          py::arg("axis"), "Continuous: the stream's velocity of an axis at its last set-point, counts/s.")
       .def(
           "step_recorded", [](ControllerHandle& h, int step) { h.get().step_recorded(step); },
           py::arg("step"), "With hold_after_step: step `step` is durable; the next one may start.")

@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import serpentine._core
 import typing
-__all__: list[str] = ['BusEvent', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'NmtCommand', 'NmtMessage', 'NmtState', 'NodeProbe', 'OBJECT', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'ProbeVerdict', 'Prober', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TxStatus', 'bus_event_is_fatal', 'classify', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'parse_node_list', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
+__all__: list[str] = ['BusEvent', 'CanFrame', 'CobFunction', 'CobId', 'Controller', 'ControllerConfig', 'ControllerEvent', 'ControllerPhase', 'ControllerStats', 'ControllerStatus', 'DriveConfig', 'DriveCounters', 'DriveFeedback', 'DriveNetwork', 'DriveObjects', 'DriveSetPoint', 'DriveSetup', 'DriveSimulator', 'DriveState', 'Emcy', 'Fault', 'FaultClass', 'Heartbeat', 'MotionMode', 'NmtCommand', 'NmtMessage', 'NmtState', 'NodeProbe', 'OBJECT', 'ParseError', 'ParsedFrame', 'PdoLayout', 'PdoMap', 'ProbeVerdict', 'Prober', 'Reaction', 'ReceiveStatus', 'SDO_ABORT', 'STATUSWORD', 'SdoRequest', 'SdoRequestKind', 'SdoResponse', 'SdoResponseKind', 'TxStatus', 'bus_event_is_fatal', 'classify', 'controlword_towards_operation_enabled', 'decode_emcy', 'decode_heartbeat', 'decode_nmt', 'decode_rpdo1', 'decode_sdo_request', 'decode_sdo_response', 'decode_statusword', 'decode_tpdo1', 'drive_state_name', 'emcy_code_message', 'emcy_frame', 'fault_class_name', 'format_candump', 'format_candump_log', 'heartbeat_frame', 'nmt_command_name', 'nmt_frame', 'nmt_state_name', 'parse_candump', 'parse_eds', 'parse_node_list', 'phase_name', 'reaction_name', 'reaction_of', 'rpdo1_frame', 'sdo_abort_frame', 'sdo_abort_message', 'sdo_download_request', 'sdo_download_response', 'sdo_upload_request', 'sdo_upload_response', 'sync_frame', 'tpdo1_frame']
 class PdoLayout:
     """
     Which RPDO / TPDO of a drive the controller uses and how they are sent (pdo_config.hpp).
@@ -1583,6 +1583,8 @@ class ControllerPhase:
     
       moving
     
+      streaming
+    
       holding
     
       disarming
@@ -1606,6 +1608,7 @@ class ControllerPhase:
     starting: typing.ClassVar[ControllerPhase]
     stopped: typing.ClassVar[ControllerPhase]
     stopping: typing.ClassVar[ControllerPhase]
+    streaming: typing.ClassVar[ControllerPhase]
     @typing.overload
     def __eq__(self, other: ControllerPhase) -> bool:
         ...
@@ -1624,6 +1627,53 @@ class ControllerPhase:
         ...
     @typing.overload
     def __ne__(self, other: ControllerPhase) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class MotionMode:
+    """
+    How the steps run on the drives (docs/design.md §9, §15).
+    
+    Members:
+    
+      profile_position : stop-and-go: one profile position move per step (0x6060 = 1)
+    
+      continuous : cyclic synchronous position (0x6060 = 8): a streamed set-point every SYNC
+    """
+    __members__: typing.ClassVar[dict[str, MotionMode]]
+    continuous: typing.ClassVar[MotionMode]
+    profile_position: typing.ClassVar[MotionMode]
+    @typing.overload
+    def __eq__(self, other: MotionMode) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: MotionMode) -> bool:
         ...
     @typing.overload
     def __ne__(self, other: typing.Any) -> bool:
@@ -1793,6 +1843,11 @@ class ControllerStats:
     def ignored_frames(self) -> int:
         ...
     @property
+    def max_following_error(self) -> int:
+        """
+        Counts, continuous: the largest |0x6064 - set-point of the SYNC before| seen.
+        """
+    @property
     def max_tx_queue(self) -> int:
         ...
     @property
@@ -1893,6 +1948,14 @@ class ControllerConfig:
     def drives(self, arg0: collections.abc.Sequence[DriveSetup]) -> None:
         ...
     @property
+    def following_error_window(self) -> int:
+        """
+        Counts, continuous: 0x6065, and the controller's own |actual - set-point| check.
+        """
+    @following_error_window.setter
+    def following_error_window(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def hold_after_step(self) -> bool:
         """
         Wait for step_recorded(k) before step k + 1.
@@ -1925,12 +1988,37 @@ class ControllerConfig:
     def last_step(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def lookahead(self) -> int:
+        """
+        Continuous with hold_after_step: no step past the last recorded + this is streamed.
+        """
+    @lookahead.setter
+    def lookahead(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def mode_timeout_ns(self) -> int:
         """
         0x6061 polled until it shows profile position, this long.
         """
     @mode_timeout_ns.setter
     def mode_timeout_ns(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def motion(self) -> MotionMode:
+        """
+        MotionMode: continuous asks every drive for CSP (0x6502 bit 7); one without it makes the
+        whole run profile position (a note per such drive).
+        """
+    @motion.setter
+    def motion(self, arg0: MotionMode) -> None:
+        ...
+    @property
+    def online(self) -> bool:
+        """
+        Continuous: the waypoints come from push_waypoint(), not from the plan's rows.
+        """
+    @online.setter
+    def online(self, arg0: bool) -> None:
         ...
     @property
     def pdo_timeout_ns(self) -> int:
@@ -2027,6 +2115,30 @@ class ControllerConfig:
         """
     @stop_timeout_ns.setter
     def stop_timeout_ns(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stream_capacity(self) -> int:
+        """
+        Continuous: waypoints the set-point stream holds at once (its look-ahead window).
+        """
+    @stream_capacity.setter
+    def stream_capacity(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stream_grid(self) -> int:
+        """
+        Continuous: phase-plane grid points per segment.
+        """
+    @stream_grid.setter
+    def stream_grid(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stream_margin(self) -> float:
+        """
+        Continuous: share of every velocity and acceleration limit the stream uses, (0, 1].
+        """
+    @stream_margin.setter
+    def stream_margin(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def sync_period_ns(self) -> int:
@@ -2163,9 +2275,21 @@ class Controller:
         """
         The last controlword sent to an axis.
         """
+    def end_waypoints(self) -> None:
+        """
+        Online: no more waypoints for now; the axes stop at the last one, within the limits.
+        """
     def events(self) -> list[ControllerEvent]:
         """
         The observer calls since the last call, oldest first.
+        """
+    def finish(self, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        Online: the session is over; at rest on the last waypoint, disarm and complete.
+        """
+    def halt_motion(self) -> None:
+        """
+        Online: brake along the path now, as hard as the limits allow.
         """
     def history_failed(self, now_ns: typing.SupportsInt | typing.SupportsIndex, why: str = '') -> None:
         """
@@ -2179,13 +2303,34 @@ class Controller:
         """
         The last TPDO1 position actual of an axis, counts.
         """
+    def push_waypoint(self, targets: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> str:
+        """
+        Online: one more waypoint (absolute counts per axis), step `waypoints`. Returns 'ok' or why
+        not ('stream full: ...' push again later, 'waypoint equals the last one' no step, ...).
+        """
     def receive(self, frame: CanFrame, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
         A frame from the bus.
         """
+    def request_quick_stop(self, now_ns: typing.SupportsInt | typing.SupportsIndex, why: str = '') -> None:
+        """
+        Operator quick stop: 0x02 on every axis (the fault reaction), then stop.
+        """
     def request_stop(self, now_ns: typing.SupportsInt | typing.SupportsIndex, why: str = '') -> None:
         """
         Operator stop: halt every axis and stop.
+        """
+    def resume_motion(self) -> None:
+        """
+        Online: go on along the path after halt_motion().
+        """
+    def set_point(self, axis: typing.SupportsInt | typing.SupportsIndex) -> int:
+        """
+        The last target (0x607A) sent to an axis, counts.
+        """
+    def set_point_velocity(self, axis: typing.SupportsInt | typing.SupportsIndex) -> float:
+        """
+        Continuous: the stream's velocity of an axis at its last set-point, counts/s.
         """
     def start(self, now_ns: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
@@ -2231,6 +2376,11 @@ class Controller:
     def axes_standing_still(self) -> int:
         ...
     @property
+    def braking(self) -> bool:
+        """
+        Continuous: a halt brakes through the stream.
+        """
+    @property
     def completed_step(self) -> int:
         """
         The last step completed, -1 for none.
@@ -2238,6 +2388,11 @@ class Controller:
     @property
     def config(self) -> ControllerConfig:
         ...
+    @property
+    def continuous(self) -> bool:
+        """
+        After the bring-up: the steps stream in CSP (False: profile position, asked for or fallen back to).
+        """
     @property
     def enabled_ns(self) -> int:
         """
@@ -2284,11 +2439,26 @@ class Controller:
         Steps in the plan.
         """
     @property
+    def stream_time(self) -> float:
+        """
+        Continuous: the set-point stream's time, s.
+        """
+    @property
+    def streaming(self) -> bool:
+        """
+        Online: step 0 done and waypoints are taken.
+        """
+    @property
     def tx_pending(self) -> bool:
         ...
     @property
     def tx_size(self) -> int:
         ...
+    @property
+    def waypoints(self) -> int:
+        """
+        Online: waypoints so far, the start included (the next push is this step).
+        """
 class ProbeVerdict:
     """
     What a probe made of a node.

@@ -70,13 +70,17 @@ def default_config(
     pdo_timeout_ms: int | None = None,
     step_margin_ms: int = 100,
     heartbeat_ms: int = 100,
+    motion: str = "profile",
 ) -> ControllerConfig:
     """The configuration serpentine-can runs with: SYNC every ``sync_ms`` ms, PDO and set-point
     timeouts of at least 10 SYNC periods, every step held until it is recorded (or, without a
     history, for one cycle), ``approach`` to move to the plan's start first, ``steps`` to run
     steps 0..steps-1 only; ``sdo_timeout_ms``, ``pdo_timeout_ms`` (TPDO silence and set-point
     acknowledge; default 100 or 10 SYNC periods) and ``step_margin_ms`` as serpentine-can's
-    options of those names."""
+    options of those names. ``motion``: ``"profile"`` (stop-and-go, profile position) or
+    ``"continuous"`` (set-points streamed every SYNC in cyclic synchronous position; if a drive
+    lacks CSP the whole run is profile position and a note says so), as serpentine-can's
+    ``--motion``."""
     if not (isinstance(sync_ms, int) and 1 <= sync_ms <= 1000):
         raise ValueError(f"sync_ms: expected 1 .. 1000, got {sync_ms!r}")
     if steps is not None and not (isinstance(steps, int) and steps >= 1):
@@ -90,6 +94,7 @@ def default_config(
         if value is not None and not (isinstance(value, int) and lo <= value <= hi):
             raise ValueError(f"{name}: expected {lo} .. {hi}, got {value!r}")
     c = ControllerConfig()
+    c.motion = motion_mode(motion)
     c.sync_period_ns = sync_ms * 1_000_000
     c.sdo_timeout_ns = sdo_timeout_ms * 1_000_000
     c.step_margin_ns = step_margin_ms * 1_000_000
@@ -104,6 +109,16 @@ def default_config(
     c.hold_after_step = True
     c.last_step = -1 if steps is None else steps - 1
     return c
+
+
+_MOTIONS = {"profile": _co.MotionMode.profile_position, "continuous": _co.MotionMode.continuous}
+
+
+def motion_mode(motion: str):
+    """``"profile"`` or ``"continuous"`` as the core's MotionMode (ValueError naming what is allowed)."""
+    if motion not in _MOTIONS:
+        raise ValueError(f"motion: expected 'profile' or 'continuous', got {motion!r}")
+    return _MOTIONS[motion]
 
 
 class MonotonicClock:
@@ -220,6 +235,9 @@ class PlanRunner:
     drives : list of DriveSetup, optional
         Per node: the PDO layout and the objects its EDS lists (:func:`serpentine.can.drive_setups`);
         other nodes get the default PDOs and are probed by SDO.
+    motion : {"profile", "continuous"}, optional
+        Overrides the configuration's motion mode: ``"continuous"`` streams a set-point every SYNC
+        in cyclic synchronous position (profile position for the whole run if a drive lacks it).
     """
 
     def __init__(
@@ -239,6 +257,7 @@ class PlanRunner:
         handle_signals: bool = True,
         simulated: bool = False,
         drives=None,
+        motion: str | None = None,
     ):
         self.simulated = simulated
         if isinstance(plan, _plan.Plan):
@@ -254,6 +273,8 @@ class PlanRunner:
         self.config = default_config() if config is None else copy.copy(config)
         if drives is not None:
             self.config.drives = list(drives)
+        if motion is not None:
+            self.config.motion = motion_mode(motion)
         self.history_path = None if history is None else str(history)
         if self.history_path is not None:
             self.config.hold_after_step = True
@@ -327,7 +348,11 @@ class PlanRunner:
                 self._receive(now)
                 if recorder.failed:
                     c.history_failed(now, "the history could not be written")
-                if simulated and c.phase == _Phase.holding:
+                # Simulated time: the history keeps pace (stop-and-go holds, a stream gates by
+                # recorded step + lookahead), so that a run is the same every time.
+                if simulated and (
+                    c.phase == _Phase.holding or (c.continuous and c.phase == _Phase.streaming)
+                ):
                     recorder.wait_for(c.completed_step)
                 c.step_recorded(recorder.recorded)
                 status = c.tick(now)
@@ -490,7 +515,8 @@ class PlanRunner:
             motion_s=motion,
             frames_sent=stats.frames_sent,
             frames_received=stats.frames_received,
-            max_following_error=self.meter.max,
+            # continuous: the controller's own check against the set-point of the SYNC before
+            max_following_error=float(stats.max_following_error) if c.continuous else self.meter.max,
             following_error_axis=axis,
             following_error_step=self.meter.step,
             max_following_error_mm=mm,

@@ -1,6 +1,10 @@
 #pragma once
-// The plan executor (docs/design.md §9): a sans-IO CANopen master that brings up every drive of a
-// plan and runs its steps in CiA 402 profile position mode. Frames and time in (`receive`,
+// The plan executor (docs/design.md §9, §15): a sans-IO CANopen master that brings up every drive of a
+// plan and runs its steps in CiA 402 profile position mode (stop-and-go), or, with `motion =
+// continuous`, streams them in cyclic synchronous position (a set-point every SYNC, through the
+// steps without stopping; detail/controller_stream.hpp), the table's rows or waypoints pushed
+// online (`online`: push_waypoint / end_waypoints / halt_motion / resume_motion / finish, for the
+// teleop executor). Frames and time in (`receive`,
 // `bus_event`, `tick`), frames out (`tx_front` / `tx_pop`), status codes out. No sockets, no
 // clock, no exceptions and no allocation after construction: the same object runs in the
 // serpentine-can executable, against the drive simulator in the tests, and over a recorded log.
@@ -37,6 +41,16 @@
 //      duration + end tolerance + margin, or the step overruns.
 //   6. "Step k completed" goes to the observer only then; with `hold_after_step` the next step
 //      waits for `step_recorded(k)` (the history row is durable).
+//   Continuous (`motion = continuous`): in step 1 every drive is asked first (0x1000, 0x6502, ...);
+//      if every 0x6502 has bit 7 the run is CSP: 0x6060 = 8 (0x6061 polled until 8), 0x60C2:1/2 =
+//      the SYNC period in ms / -3, 0x6065 = following_error_window, no 0x6081/0x6083 (0x6084 once,
+//      the halt ramp); else the whole run is profile position, a DriveNote (no_csp) per drive
+//      without it (online mode: a bring-up fault). Steps 4-6 become the stream: step 0 from where
+//      the axes are to the start, then every SYNC one RPDO1 per axis (0x0F, 0x607A = the stream's
+//      set-point); a step completes when the stream has passed its waypoint and every axis has
+//      answered a later SYNC (where the stream rests on it: within target_window, by end tolerance
+//      + margin); `hold_after_step` gates the rows by recorded step + `lookahead`. Each TPDO is
+//      checked against the set-point sent the SYNC before (`following_error_window`).
 //   7. After the last step: the drives' heartbeat consumer entries are switched off (0x1016:n = 0) and
 //      NMT "enter pre-operational" stops the PDOs; the drives stay enabled at the last targets.
 //      The NMT command waits until every drive has sent a heartbeat after the last step was
@@ -44,7 +58,9 @@
 //
 // Faults: the first one wins (later ones are counted); the TX queue is flushed of everything
 // not yet sent (no set-point leaves after a fault) and the reaction goes to every axis by
-// RPDO1: quick stop (0x02) for a fault, halt (0x10F) for an operator stop or a history failure.
+// RPDO1: quick stop (0x02) for a fault, halt (0x10F) for an operator stop or a history failure
+// (continuous: the halt brakes along the path through the stream, within the limits, and a fault
+// during that braking turns it into the quick stop).
 // A drive whose heartbeat says it is not operational ignores RPDO1: it gets the same controlword
 // by SDO download to 0x6040 (after an NMT "enter pre-operational" to it if it is stopped), and
 // its standstill is read by SDO (0x6041, 0x6064). The controller then waits until every axis
@@ -58,7 +74,7 @@
 // the drives' own heartbeat consumers (0x1016, `drive_consumer_ms`) stop them when our heartbeat stops.
 //
 // The fault classes and what detects them: controller_fault.hpp. The parts of the executor are
-// defined in detail/controller_{io,sdo_jobs,bring_up,steps,fault_reaction}.hpp, included at the end.
+// defined in detail/controller_{io,sdo_jobs,bring_up,steps,stream,fault_reaction}.hpp, included at the end.
 
 #include <algorithm>
 #include <array>

@@ -12,7 +12,8 @@ inline void Controller::fail(Fault f, std::int64_t now_ns, bool quick_stop) noex
   if (fault_ || phase_ == ControllerPhase::completed || phase_ == ControllerPhase::stopped) {
     ++stats_.suppressed_faults;
     // A fault while a halt brakes through the stream: no more set-points, quick stop now.
-    if (braking_ && reaction_of(f.kind) == Reaction::quick_stop) escalate_to_quick_stop(now_ns);
+    if (braking_ && (quick_stop || reaction_of(f.kind) == Reaction::quick_stop))
+      escalate_to_quick_stop(now_ns);
     return;
   }
   f.time_ns = now_ns;
