@@ -37,6 +37,12 @@ inline const Plan& plan5() {
   return plan;
 }
 
+// Enough steps to be mid-path for a while in continuous motion (about 1.5 s of it).
+inline const Plan& plan30() {
+  static const Plan plan = make_plan(30);
+  return plan;
+}
+
 inline std::vector<DriveConfig> drive_configs(const Plan& plan, int at_step = 0, std::int64_t offset = 0) {
   std::vector<DriveConfig> configs;
   for (int a = 0; a < plan.manipulator.axes(); ++a) {
@@ -46,6 +52,19 @@ inline std::vector<DriveConfig> drive_configs(const Plan& plan, int at_step = 0,
     configs.push_back(c);
   }
   return configs;
+}
+
+// Drives with cyclic synchronous position (0x6502 = 0x81) and a continuous configuration.
+inline std::vector<DriveConfig> csp_drives(const Plan& plan, int at_step = 0) {
+  std::vector<DriveConfig> drives = drive_configs(plan, at_step);
+  for (DriveConfig& d : drives) d.supported_modes = 0x1 | operation_mode::csp_supported_bit;
+  return drives;
+}
+
+inline ControllerConfig continuous_config() {
+  ControllerConfig c;
+  c.motion = MotionMode::continuous;
+  return c;
 }
 
 class Recorder : public ControllerObserver {

@@ -10,18 +10,6 @@ using namespace controller_test;
 
 namespace {
 
-std::vector<DriveConfig> csp_drives(const Plan& plan, int at_step = 0) {
-  std::vector<DriveConfig> drives = drive_configs(plan, at_step);
-  for (DriveConfig& d : drives) d.supported_modes = 0x1 | operation_mode::csp_supported_bit;
-  return drives;
-}
-
-ControllerConfig continuous_config() {
-  ControllerConfig c;
-  c.motion = MotionMode::continuous;
-  return c;
-}
-
 // The SDO downloads to `node` of one object, as their values in order.
 std::vector<std::uint32_t> downloads(const Bench& bench, std::uint8_t node, std::uint16_t index,
                                      std::uint8_t sub) {
@@ -188,15 +176,6 @@ TEST(ControllerCsp, OnlineWaypointsArePassedHaltedResumedAndFinished) {
   for (std::size_t a = 0; a < bench.net.size(); ++a)
     EXPECT_EQ(bench.net[a].position_actual(), plan.target(4, static_cast<int>(a))) << "axis " << a;
 }
-
-namespace {
-
-const Plan& plan30() {
-  static const Plan plan = test::make_plan(30);
-  return plan;
-}
-
-}  // namespace
 
 // The controller pushes the rows as its window has room, as time_parametrise does: the steps
 // complete a SYNC or two after the offline trajectory passes them, so a plan file's times are

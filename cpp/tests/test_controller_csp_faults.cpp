@@ -12,23 +12,6 @@ using namespace controller_test;
 
 namespace {
 
-const Plan& plan30() {
-  static const Plan plan = test::make_plan(30);
-  return plan;
-}
-
-std::vector<DriveConfig> csp_drives(const Plan& plan) {
-  std::vector<DriveConfig> drives = drive_configs(plan);
-  for (DriveConfig& d : drives) d.supported_modes = 0x1 | operation_mode::csp_supported_bit;
-  return drives;
-}
-
-ControllerConfig continuous_config() {
-  ControllerConfig c;
-  c.motion = MotionMode::continuous;
-  return c;
-}
-
 // Runs to mid-path (step 10 completed), then `inject`, then to the end of the run; `mark` is
 // where the frames sent after the injection begin.
 struct MidPath {
