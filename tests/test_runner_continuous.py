@@ -156,3 +156,65 @@ def test_the_executables_continuous_dry_run_sends_the_same_frames(tmp_path):
     assert len(ours) == len(theirs)
     first = next((i for i, (a, b) in enumerate(zip(ours, theirs, strict=True)) if a != b), None)
     assert first is None, f"frame {first}: Python {ours[first]!r}, serpentine-can {theirs[first]!r}"
+
+
+def test_online_waypoints_through_the_bindings(tmp_path):
+    """The teleop executor's use: the plan gives the start and the limits, waypoints are pushed live."""
+    s = scenarios.get("helix")
+    _, arrs = s.run()
+    path = tmp_path / "helix10.plan"
+    splan.write_plan(path, s.manipulator, arrs[:10])
+    plan = splan.read_plan(path)
+    config = scan.default_config(motion="continuous")
+    config.online = True
+    c = co.Controller(path.read_text(), config)
+    drives = []
+    for node, at in zip(plan.node_ids, plan.target[0], strict=True):
+        d = co.DriveConfig(node_id=int(node), initial_position=int(at))
+        d.supported_modes = CSP
+        drives.append(d)
+    net = co.DriveNetwork(drives)
+    now = 0
+    steps = []
+
+    def cycle():
+        nonlocal now
+        for f in net.collect(now):
+            c.receive(f, now)
+        c.tick(now)
+        while c.tx_pending:
+            net.send(c.tx_front(), now)
+            c.tx_pop(now)
+        net.tick(now)
+        steps.extend(e.step for e in c.events() if e.kind == co.ControllerEvent.Kind.step_completed)
+        now += 1_000_000
+
+    c.start(now)
+    while not c.streaming and now < 5_000_000_000:
+        cycle()
+    assert c.streaming and c.continuous and c.waypoints == 1
+    assert c.push_waypoint(np.asarray(plan.target[0], float)) == "waypoint equals the last one"
+    # With hold_after_step (a history), at most `lookahead` waypoints past the last recorded step
+    # are taken: the rest is pushed again as steps are recorded, as the teleop executor does.
+    k, refused = 1, 0
+    while len(steps) < plan.steps and now < 30_000_000_000:
+        while k < plan.steps:
+            status = c.push_waypoint(np.asarray(plan.target[k], float))
+            if status != "ok":
+                assert status.startswith("stream full"), status
+                refused += 1
+                break
+            k += 1
+            if k == plan.steps:
+                c.end_waypoints()
+        cycle()
+        if steps:
+            c.step_recorded(steps[-1])
+    assert refused > 0 and c.waypoints == plan.steps
+    assert steps == list(range(plan.steps))
+    c.finish(now)
+    assert c.push_waypoint(np.asarray(plan.target[0], float)).startswith("the controller is not streaming")
+    while c.status == co.ControllerStatus.running and now < 40_000_000_000:
+        cycle()
+    assert c.status == co.ControllerStatus.completed, str(c.fault)
+    np.testing.assert_array_equal([net[i].position_actual for i in range(len(net))], plan.target[-1])
