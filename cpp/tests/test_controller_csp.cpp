@@ -112,13 +112,32 @@ TEST(ControllerCsp, StreamsAPlanAndCompletesEveryStepOnEveryTarget) {
   const Plan& plan = plan5();
   Bench bench(plan, continuous_config(), csp_drives(plan));
   std::vector<std::int64_t> completed_ns;
-  bench.recorder.on_step = [&](int) { completed_ns.push_back(bench.now); };
+  std::size_t last_step_sent = 0;
+  bench.recorder.on_step = [&](int step) {
+    completed_ns.push_back(bench.now);
+    if (step == 4) last_step_sent = bench.sent.size();
+  };
   ASSERT_EQ(bench.run(), ControllerStatus::completed) << bench.fault_text();
   EXPECT_TRUE(bench.controller.continuous());
   EXPECT_EQ(bench.recorder.steps, (std::vector<int>{0, 1, 2, 3, 4}));
   for (std::size_t a = 0; a < bench.net.size(); ++a)
     EXPECT_EQ(bench.net[a].position_actual(), plan.target(4, static_cast<int>(a))) << "axis " << a;
   EXPECT_LE(bench.controller.stats().max_following_error, 2);
+  // After the last step, until NMT stops the PDOs: the standing set-point after every SYNC (a
+  // CSP drive expects one per SYNC).
+  std::size_t syncs = 0;
+  for (std::size_t i = last_step_sent, rpdos = 0; i < bench.sent.size(); ++i) {
+    const CanFrame& f = bench.sent[i];
+    const bool sync = f.id == cob::sync, nmt = f.id == 0;
+    if ((sync || nmt) && syncs > 0) EXPECT_EQ(rpdos, bench.net.size()) << "frame " << i;
+    if (nmt) break;
+    if (sync) ++syncs, rpdos = 0;
+    if (classify(f.id).function == CobFunction::rpdo1) {
+      ++rpdos;
+      EXPECT_EQ(get_u16(&f.data[0]), controlword::enable_operation);
+    }
+  }
+  EXPECT_GT(syncs, 0u);
   std::cout << "steps completed at";
   for (const std::int64_t t : completed_ns) std::cout << " " << t / ms << " ms";
   std::cout << "; max following error " << bench.controller.stats().max_following_error << " counts\n";

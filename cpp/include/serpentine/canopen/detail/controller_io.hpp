@@ -57,9 +57,11 @@ inline ControllerStatus Controller::tick(std::int64_t now_ns) noexcept {
   now_ns_ = now_ns;
   if (phase_ == ControllerPhase::idle) return ControllerStatus::running;
   produce_cyclic(now_ns);
-  if (cycle_due_) {  // continuous: one set-point per axis every SYNC period
-    cycle_due_ = false;
-    if (phase_ == ControllerPhase::streaming || braking_) stream_period(now_ns);
+  if (cycle_due_) {      // continuous: one set-point per axis every SYNC period, the standing one
+    cycle_due_ = false;  // too while disarming (a CSP drive expects one per SYNC until NMT stops it)
+    if (phase_ == ControllerPhase::streaming || braking_ ||
+        (phase_ == ControllerPhase::disarming && sync_running_))
+      stream_period(now_ns);
   }
   watch_heartbeats(now_ns);
   watch_pdos(now_ns);

@@ -107,7 +107,7 @@ inline void Controller::feed_rows() noexcept {
 // One SYNC period: the next set-point of every axis, and the waypoints it passed.
 inline void Controller::stream_period(std::int64_t now_ns) noexcept {
   if (!active_) return;
-  if (!braking_) feed_rows();
+  if (!braking_ && phase_ == ControllerPhase::streaming) feed_rows();
   active_->next(stream_position_, stream_velocity_);
   for (int a = 0; a < axes_count_; ++a) {
     AxisState& x = axes_[a];
@@ -117,7 +117,7 @@ inline void Controller::stream_period(std::int64_t now_ns) noexcept {
     x.sent[slot] = static_cast<std::int32_t>(target);
     x.sent_sync[slot] = syncs_enqueued_ + 1;
   }
-  if (braking_) return;
+  if (braking_ || phase_ != ControllerPhase::streaming) return;
   const std::int64_t passed = stream_pushed_ - active_->pending();
   while (stream_passed_ < passed) {
     ++stream_passed_;
