@@ -1,7 +1,9 @@
 """Motion plans: targets, synchronised profiles, software limits, and the plan file read and
 written by Python and C++ alike.
 
-Run as a script to regenerate the C++ fixture: ``python tests/test_plan.py --regenerate``.
+Run as a script to regenerate the C++ fixture of format version 2 (continuous):
+``python tests/test_plan.py --regenerate``. The version 1 fixture (stop and go) is what version 1
+writers wrote; it stays as it was committed.
 """
 
 import math
@@ -16,7 +18,8 @@ from conftest import random_angles
 from serpentine import _core
 from serpentine import plan as P
 
-FIXTURE = Path(__file__).resolve().parents[1] / "cpp" / "tests" / "data" / "plan_v1.txt"
+FIXTURE = Path(__file__).resolve().parents[1] / "cpp" / "tests" / "data" / "plan_v2.txt"
+FIXTURE_V1 = FIXTURE.with_name("plan_v1.txt")
 
 
 # -- the fixture: a non-default arm and exactly representable arrangements ---------------------
@@ -226,6 +229,21 @@ def test_python_reproduces_the_committed_cpp_fixture(text):
     assert FIXTURE.read_text() == text, "regenerate with: python tests/test_plan.py --regenerate"
 
 
+def test_a_version_1_file_reads_as_stop_and_go_and_writes_back_unchanged(text):
+    v1 = FIXTURE_V1.read_text()
+    plan = P.parse_plan(v1)
+    assert (plan.version, plan.motion, plan.stream) == (1, "stop_and_go", None)
+    np.testing.assert_allclose(plan.time, np.cumsum(plan.duration), atol=1e-12)
+    assert P.format_plan(plan) == v1
+    assert _core.rewrite_plan_text(v1) == v1
+    assert _core.rewrite_plan_text(v1, True) == v1
+    # The same arm and steps as the version 2 fixture, which moves continuously.
+    now = P.parse_plan(text)
+    assert (now.version, now.motion) == (2, "continuous")
+    np.testing.assert_array_equal(plan.target, now.target)
+    np.testing.assert_array_equal(plan.duration, now.duration)
+
+
 def test_the_plan_describes_its_arm(text):
     plan = P.parse_plan(text)
     assert plan.manipulator == fixture_manipulator()
@@ -233,7 +251,8 @@ def test_the_plan_describes_its_arm(text):
     assert plan.steps == 8 and plan.target.shape == (8, 13) and plan.angles.shape == (8, 4, 2)
     np.testing.assert_array_equal(plan.angles, fixture_arrangements()[0])
     lines = text.splitlines()
-    assert lines[0] == "serpentine-plan 1"
+    assert lines[0] == "serpentine-plan 2"
+    assert "motion = continuous" in lines and "sync_period_s = 0.010000" in lines
     assert "manipulator.joints.total_bend_limit_deg = 40.0" in lines
     assert "node_ids = 11 12 13 14 15 16 17 18 19 20 21 22 30" in lines
     assert lines[-3].startswith("5 0.000000 ")  # the repeated frame
@@ -340,7 +359,22 @@ def malformed_cases(text):
     def add(name, edited, line, field):
         cases.append((name, edited, line, field))
 
-    add("unknown version", replace_line(text, 1, "serpentine-plan 2"), 1, "version")
+    add("unknown version", replace_line(text, 1, "serpentine-plan 3"), 1, "version")
+    add("version 0", replace_line(text, 1, "serpentine-plan 0"), 1, "version")
+    for prefix, new in (
+        ("motion = ", "motion = smooth"),
+        ("sync_period_s = ", "sync_period_s = 0.0100004"),
+        ("sync_period_s = ", "sync_period_s = inf"),
+        ("stream_grid = ", "stream_grid = 0"),
+        ("stream_margin = ", "stream_margin = 1.5"),
+        ("stream_capacity = ", "stream_capacity = 2"),
+        ("motion_duration_s = ", "motion_duration_s = 1.0"),
+    ):
+        field = prefix.split()[0]
+        add(f"bad {new}", *header_edit(prefix, new)(text), field)
+    s3 = step_line(text, 3)
+    late = f"{float(word(text, s3, 'time_s')) + 0.011:.6f}"
+    add("time_s off by more than a period", edit_word(text, s3, "time_s", late), s3, "time_s")
     add("not a version", replace_line(text, 1, "serpentine-plan one"), 1, "version")
     add("wrong format", replace_line(text, 1, "serpentine-plot 1"), 1, "format")
     add("empty file", "", 1, "format")

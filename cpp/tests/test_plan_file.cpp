@@ -105,7 +105,7 @@ TEST(PlanFile, TheFixtureReadsAndDescribesItsArm) {
   EXPECT_EQ(m.axis_direction[m.feed_axis()], -1);
   EXPECT_EQ(m.node_id[0], 11);
   EXPECT_EQ(m.node_id[m.feed_axis()], 30);
-  EXPECT_DOUBLE_EQ(plan.cable_max_velocity, 20.0);
+  EXPECT_DOUBLE_EQ(plan.manipulator.speeds.cable_max_velocity, 20.0);
   EXPECT_EQ(plan.limits.max_velocity[0], 40000);
   EXPECT_EQ(plan.limits.max_velocity[12], 50000);
   EXPECT_EQ(plan.limits.min_position[12], -1500000);  // the feed runs negative
@@ -196,7 +196,8 @@ std::vector<Case> malformed(const std::string& text) {
                        const std::string& field) {
     cases.push_back({name, edited, line, field});
   };
-  add("unknown version", replace_line(text, 1, "serpentine-plan 2"), 1, "version");
+  add("unknown version", replace_line(text, 1, "serpentine-plan 3"), 1, "version");
+  add("version 0", replace_line(text, 1, "serpentine-plan 0"), 1, "version");
   add("not a version", replace_line(text, 1, "serpentine-plan 1 extra"), 1, "version");
   add("wrong format", replace_line(text, 1, "serpentine plan 1"), 1, "format");
   add("empty file", "", 1, "format");

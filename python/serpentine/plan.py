@@ -7,7 +7,13 @@ profile-position trapezoid (profile velocity 0x6081 and acceleration 0x6083 = de
 slowest axis allows and within every drive's limits. The computation is the C++ core's
 (``serpentine/motion.hpp``), so the Python tooling and the controller agree to the count.
 
-The plan file (format ``serpentine-plan``, version 1)
+A plan also says how the arm moves through its steps (``motion``): ``"continuous"`` (the
+default), without stopping, along the set-point stream of the C++ core
+(``setpoint_stream.hpp``, docs/design.md §15) through every step's targets, one set-point per SYNC
+period; or ``"stop_and_go"``, every step from rest to rest. A continuous plan keeps the
+stop-and-go profiles: they are what drives without cyclic synchronous position run.
+
+The plan file (format ``serpentine-plan``, version 2)
 =====================================================
 
 A text file (UTF-8, ``\\n`` line ends; a ``\\r`` before it is ignored) written by
@@ -17,7 +23,7 @@ set of checks; the manipulator lines by the description's own rules). Blank line
 lines starting with ``#`` (after spaces) are ignored anywhere; line numbers count every physical
 line. Fields are separated by spaces or tabs. Line by line::
 
-    serpentine-plan 1
+    serpentine-plan 2
     # (comment lines describing the format, written by the writers)
     manipulator.arm.sections = 6
     manipulator.arm.length_mm = 185.0
@@ -30,17 +36,24 @@ line. Fields are separated by spaces or tabs. Line by line::
     max_velocity = <A integers>
     max_acceleration = <A integers>
     end_tolerance_s = 0.001000
+    motion = continuous                    or stop_and_go (then no sync_period_s .. stream_capacity)
+    sync_period_s = 0.010000
+    stream_grid = 16
+    stream_margin = 0.97
+    stream_capacity = 64
+    motion_duration_s = 19.841000
     steps = <M>
-    columns = step duration_s target[0] .. target[A-1] velocity[0] .. velocity[A-1]
+    columns = step duration_s time_s target[0] .. target[A-1] velocity[0] .. velocity[A-1]
               acceleration[0] .. acceleration[A-1] base_mm alpha_1 theta_1 .. alpha_N theta_N
-    0 0.000000 <A targets> <A velocities> <A accelerations> <base> <2N angles>
-    1 0.316228 ...
+    0 0.000000 0.000000 <A targets> <A velocities> <A accelerations> <base> <2N angles>
+    1 0.316228 0.130000 ...
     ...                                    M step lines, numbered 0 .. M-1
 
 (``columns`` is one line.) In detail:
 
-1. ``serpentine-plan <version>``: the format name and a whole version number; a reader refuses
-   a version it does not know.
+1. ``serpentine-plan <version>``: the format name and a whole version number, 1 or 2; a reader
+   refuses a version it does not know. Version 1 has no motion lines and no ``time_s`` column:
+   it reads as a stop-and-go plan (and is written again as version 1, byte for byte).
 2. ``manipulator.<table>.<key> = <value>``: the manipulator description exactly as its TOML file
    has it (``[arm] sections`` is ``manipulator.arm.sections``; file units mm and degrees; values
    are TOML integers, floats, strings, booleans or one-level arrays). Every key of the
@@ -55,9 +68,18 @@ line. Fields are separated by spaces or tabs. Line by line::
    implies; they are in the file for the people and programs that read it.
 4. ``end_tolerance_s``: how closely the axes of a step must end together (one control period);
    at most 0.1 s (:data:`MAX_END_TOLERANCE_S`), since the controller's step budget adds it.
-5. ``steps``: the number of step lines, 1 .. 1000000 (``MAX_PLAN_STEPS``; readers keep what the
+5. ``motion``: ``stop_and_go`` or ``continuous``. A continuous motion gives the set-point
+   stream's parameters: ``sync_period_s`` (the SYNC period, one set-point 0x607A per axis each;
+   whole milliseconds, 0.001 .. 0.255 s, as 0x60C2:1 takes it; ``%.6f``), ``stream_grid``
+   (phase-plane grid points per segment, 1 .. 4096), ``stream_margin`` (the share of every
+   velocity and acceleration limit the motion uses, 0 < margin <= 1) and ``stream_capacity``
+   (the waypoints the stream holds at once, its look-ahead window, 3 .. 4096, at most 65536 grid
+   points in all: the path to a waypoint is final once the next one is held). Then
+   ``motion_duration_s``: when the motion is at rest on the last step (``%.6f``).
+6. ``steps``: the number of step lines, 1 .. 1000000 (``MAX_PLAN_STEPS``; readers keep what the
    lines hold, not what the header claims); ``columns``: their column names, fixed by N.
-6. Step lines, in order, numbered from 0: ``duration_s`` (``%.6f``); per axis (3N cables
+7. Step lines, in order, numbered from 0: ``duration_s`` (``%.6f``, the step's stop-and-go
+   move); ``time_s`` (``%.6f``): when the motion passes the step; per axis (3N cables
    section-major, then the feed) the absolute target (counts), the profile velocity
    (counts/s) and the profile acceleration = deceleration (counts/s^2), all whole numbers;
    then the arrangement: ``base_mm`` and ``alpha_j theta_j`` (rad) of every joint, written
@@ -80,13 +102,21 @@ in a long step). Writers give every axis the same profile shape (velocity and ac
 proportion to its share of the move) as far as whole numbers allow; readers check the timing,
 not the shape.
 
+Times: stop and go, step s ends when the durations of steps 1 .. s have passed. Continuously,
+the times are those of the set-point stream started at step 0 and fed the way the controller
+feeds it: before every SYNC period, every step the window has room for (a repeated step is
+passed with the one it repeats); step s is passed at the end of the period in which the stream
+passes its targets (``plan_timing.hpp``). A reader computes them again and refuses a file whose
+``time_s`` or ``motion_duration_s`` is more than one SYNC period off (1e-6 s for stop and go).
+
 A reader checks all of this before anything moves and names the line and the field (header key
 or column name) at fault: an unknown format or version, a bad or missing manipulator key, header
 lines that disagree with the manipulator, a wrong number of values or columns, numbers that are
 not whole where counts are due or not finite, targets outside the software limits, velocities
 or accelerations above the drive limits (or non-zero on an axis that does not move), angles
 beyond the joint limits, a base off the rail, targets that the arrangement does not give, and a
-duration that the profiles do not keep. Given the arm it will run on (``expected``), it also
+duration that the profiles do not keep, motion parameters out of range, and times the motion
+does not keep. Given the arm it will run on (``expected``), it also
 refuses a plan made for other node ids, drive scaling, cable geometry or joint limits (numbers
 compared to 1e-9 relative, as the description file keeps degrees to 12 digits).
 """
@@ -109,7 +139,9 @@ __all__ = [
     "VERSION",
     "MAX_END_TOLERANCE_S",
     "MAX_PLAN_STEPS",
+    "MOTIONS",
     "DriveLimits",
+    "StreamParameters",
     "Plan",
     "PlanFileError",
     "drive_limits",
@@ -123,7 +155,10 @@ __all__ = [
 ]
 
 FORMAT = "serpentine-plan"
-VERSION = 1
+#: The version the writers write (readers read 1 and 2).
+VERSION = 2
+#: How a plan moves through its steps.
+MOTIONS = ("continuous", "stop_and_go")
 #: The largest ``end_tolerance_s`` a plan file may give (s); as ``max_end_tolerance_s`` in C++.
 MAX_END_TOLERANCE_S = 0.1
 #: The most steps a plan file may give (``max_plan_steps`` in C++).
@@ -182,6 +217,28 @@ class DriveLimits:
         )
 
 
+@dataclass(frozen=True)
+class StreamParameters:
+    """The set-point stream of a continuous motion (``StreamOptions`` in C++).
+
+    Attributes
+    ----------
+    period : float
+        s: the SYNC period, one set-point per axis each (whole milliseconds, 0.001 .. 0.255 s).
+    grid : int
+        Phase-plane grid points per segment between two steps.
+    margin : float
+        Share of every velocity and acceleration limit the motion uses, (0, 1].
+    capacity : int
+        Waypoints (steps) the stream holds at once: its look-ahead window.
+    """
+
+    period: float = 0.01
+    grid: int = 16
+    margin: float = 0.97
+    capacity: int = 64
+
+
 @dataclass(frozen=True, eq=False)
 class Plan:
     """A motion plan: per step the set-points of every axis and the arrangement.
@@ -202,6 +259,16 @@ class Plan:
         (alpha_j, theta_j) of every joint, rad.
     manipulator_entries : tuple of (str, str)
         The manipulator lines as written ("<table>.<key>", value text).
+    motion : str
+        ``"continuous"`` or ``"stop_and_go"``.
+    stream : StreamParameters or None
+        The set-point stream of a continuous motion (None for stop and go).
+    time : numpy.ndarray, shape (M,)
+        s: when the motion passes every step (stop and go: the durations summed).
+    motion_duration : float
+        s: when the motion is at rest on the last step.
+    version : int
+        The file version it was read from and is written as (1 only for stop and go).
     """
 
     manipulator: Manipulator
@@ -213,6 +280,11 @@ class Plan:
     base: np.ndarray
     angles: np.ndarray
     manipulator_entries: tuple
+    motion: str
+    stream: StreamParameters | None
+    time: np.ndarray
+    motion_duration: float
+    version: int = VERSION
 
     @property
     def steps(self) -> int:
@@ -242,8 +314,17 @@ class Plan:
         """The plan file's text (see :func:`format_plan`)."""
         return format_plan(self)
 
+    @property
+    def stop_and_go_duration(self) -> float:
+        """s: the steps' profile-position moves one after the other (what drives without cyclic
+        synchronous position take)."""
+        return float(self.duration.sum())
+
     def __repr__(self) -> str:
-        return f"Plan(steps={self.steps}, axes={self.target.shape[1]}, duration={self.duration.sum():.3f} s)"
+        return (
+            f"Plan(steps={self.steps}, axes={self.target.shape[1]}, motion={self.motion}, "
+            f"duration={self.motion_duration:.3f} s)"
+        )
 
 
 # -- motion ---------------------------------------------------------------------------------------
@@ -285,7 +366,14 @@ def axis_position_range(m: Manipulator) -> tuple[np.ndarray, np.ndarray]:
     return _core.axis_position_range(m.model)
 
 
-def plan_motion(m: Manipulator, arrangements, *, end_tolerance: float = 1e-3) -> Plan:
+def plan_motion(
+    m: Manipulator,
+    arrangements,
+    *,
+    end_tolerance: float = 1e-3,
+    motion: str = "continuous",
+    stream: StreamParameters | None = None,
+) -> Plan:
     """The plan of a sequence of arrangements, as :func:`write_plan` writes it.
 
     Parameters
@@ -297,11 +385,24 @@ def plan_motion(m: Manipulator, arrangements, *, end_tolerance: float = 1e-3) ->
     end_tolerance : float
         s: how closely the axes of a step must end together (one control period); stored to the
         microsecond, at most ``MAX_END_TOLERANCE_S``.
+    motion : str
+        ``"continuous"`` (through the steps without stopping) or ``"stop_and_go"``.
+    stream : StreamParameters, optional
+        The set-point stream of a continuous motion (default: ``StreamParameters()``, a 10 ms
+        SYNC); ignored for stop and go.
 
     The plan is computed for the manipulator as the file describes it (its TOML values), so that
     reading the file gives the same numbers.
     """
     tolerance = _tolerance(end_tolerance)
+    if motion not in MOTIONS:
+        raise ValueError(f"motion = {motion!r}: expected one of {', '.join(MOTIONS)}")
+    if motion == "stop_and_go":
+        stream = None
+    elif stream is None:
+        stream = StreamParameters()
+    elif not isinstance(stream, StreamParameters):
+        raise TypeError(f"stream: expected a serpentine.plan.StreamParameters, got {type(stream).__name__}")
     if not isinstance(m, Manipulator):
         raise TypeError(f"manipulator: expected a serpentine.Manipulator, got {type(m).__name__}")
     model, entries, _ = _core.plan_manipulator(m.model, tolerance)
@@ -321,26 +422,43 @@ def plan_motion(m: Manipulator, arrangements, *, end_tolerance: float = 1e-3) ->
             )
     limits = drive_limits(m_file, tolerance)
     steps = _core.plan_steps(m_file.model, *limits._core_args(), angles, base)
+    target = np.asarray(steps["target"], dtype=np.int64)
+    duration = np.asarray(steps["duration"], dtype=float)
+    time, motion_duration = _core.plan_timing(
+        m_file.model, *limits._core_args(), target, duration, motion, *_stream_args(stream)
+    )
     return Plan(
         manipulator=m_file,
         limits=limits,
-        duration=np.asarray(steps["duration"], dtype=float),
-        target=np.asarray(steps["target"], dtype=np.int64),
+        duration=duration,
+        target=target,
         velocity=np.asarray(steps["velocity"], dtype=np.int64),
         acceleration=np.asarray(steps["acceleration"], dtype=np.int64),
         base=base,
         angles=angles,
         manipulator_entries=entries,
+        motion=motion,
+        stream=stream,
+        time=np.asarray(time, dtype=float),
+        motion_duration=float(motion_duration),
     )
 
 
-def write_plan(path, manipulator: Manipulator, arrangements, *, end_tolerance: float = 1e-3) -> Plan:
+def write_plan(
+    path,
+    manipulator: Manipulator,
+    arrangements,
+    *,
+    end_tolerance: float = 1e-3,
+    motion: str = "continuous",
+    stream: StreamParameters | None = None,
+) -> Plan:
     """Plan ``arrangements`` (see :func:`plan_motion`) and write the plan file to ``path``.
 
     The text is read back and validated before it is written, so a written file is always
     one that :func:`read_plan` (and the C++ reader) accepts. Returns the plan.
     """
-    plan = plan_motion(manipulator, arrangements, end_tolerance=end_tolerance)
+    plan = plan_motion(manipulator, arrangements, end_tolerance=end_tolerance, motion=motion, stream=stream)
     text = format_plan(plan)
     parse_plan(text, source=str(path))
     Path(path).write_bytes(text.encode("utf-8"))
@@ -348,7 +466,8 @@ def write_plan(path, manipulator: Manipulator, arrangements, *, end_tolerance: f
 
 
 def format_plan(plan: Plan) -> str:
-    """The text of a plan file, format version 1 (the C++ writer, ``plan_writer.hpp``)."""
+    """The text of a plan file, format version 2, or 1 for a stop-and-go plan read from a version 1
+    file (the C++ writer, ``plan_writer.hpp``)."""
     lim = plan.limits
     return _core.format_plan(
         plan.manipulator.model,
@@ -360,6 +479,11 @@ def format_plan(plan: Plan) -> str:
         plan.acceleration,
         plan.base,
         plan.angles.reshape(plan.steps, -1),
+        plan.version,
+        plan.motion,
+        *_stream_args(plan.stream),
+        plan.time,
+        plan.motion_duration,
     )
 
 
@@ -421,10 +545,25 @@ def _read(data: bytes, source: str, expected: Manipulator | None, verify: bool) 
         base=np.asarray(plan["base"], dtype=float),
         angles=np.asarray(plan["angles"], dtype=float).reshape(steps, m.sections, 2),
         manipulator_entries=entries,
+        motion=str(plan["motion"]),
+        stream=None
+        if plan["motion"] == "stop_and_go"
+        else StreamParameters(
+            float(plan["period"]), int(plan["grid"]), float(plan["margin"]), int(plan["capacity"])
+        ),
+        time=np.asarray(plan["time"], dtype=float),
+        motion_duration=float(plan["motion_duration"]),
+        version=int(plan["version"]),
     )
 
 
 # -- small helpers --------------------------------------------------------------------------------
+
+
+def _stream_args(stream: StreamParameters | None) -> tuple:
+    """(period, grid, margin, capacity) for the C++ core; the defaults for stop and go."""
+    s = StreamParameters() if stream is None else stream
+    return float(s.period), int(s.grid), float(s.margin), int(s.capacity)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

@@ -5,8 +5,10 @@
 // against what the manipulator implies (axes, node ids, software position limits, drive limits),
 // every column of every step (whole numbers where counts are due, finite numbers, targets within
 // the software limits, velocities and accelerations within the drive limits, angles within the
-// joint limits, base on the rail), the targets against the arrangement, and the profiles against
-// the step's duration. Bounds: at most max_sections sections, node ids 1..127 (a plan is for
+// joint limits, base on the rail), the targets against the arrangement, the profiles against the
+// step's duration, and (version 2) the motion: its parameters, and every step's time_s and the
+// motion_duration_s against the times plan_timing.hpp computes (within one SYNC period for a
+// continuous motion, 1 us for stop and go). Version 1 files read as stop-and-go plans. Bounds: at most max_sections sections, node ids 1..127 (a plan is for
 // drives on one bus), at most max_plan_steps steps; storage grows with the step lines read. Text
 // from the file in a message is an excerpt() (escaped, cut). Reading allocates (it is setup
 // code); the plan it fills holds every step in fixed arrays for the control loop.
@@ -20,6 +22,7 @@
 #include "serpentine/kinematics.hpp"
 #include "serpentine/manipulator_toml.hpp"
 #include "serpentine/plan_format.hpp"
+#include "serpentine/plan_timing.hpp"
 
 namespace serpentine {
 
@@ -37,6 +40,7 @@ class Reader {
     if (!manipulator_block()) return error_;
     if (!header()) return error_;
     if (!steps()) return error_;
+    if (!timing()) return error_;
     return {};
   }
 
@@ -86,10 +90,11 @@ class Reader {
     if (words.size() != 2 || !parse_integer(words[1], version))
       return fail(line_, "version",
                   "expected one whole version number after 'serpentine-plan', got '" + excerpt(text_) + "'");
-    if (version != plan_format_version)
-      return fail(
-          line_, "version",
-          "unknown version " + words[1] + " (this reader knows " + std::to_string(plan_format_version) + ")");
+    if (version < 1 || version > plan_format_version)
+      return fail(line_, "version",
+                  "unknown version " + words[1] + " (this reader knows 1 .. " +
+                      std::to_string(plan_format_version) + ")");
+    plan_.version = static_cast<int>(version);
     return true;
   }
 
@@ -108,7 +113,7 @@ class Reader {
                             : description_file_key_index(short_key.substr(0, dot), short_key.substr(dot + 1));
       if (index < 0)
         return fail(line_, excerpt(key),
-                    "unknown manipulator key (format version 1 knows the keys of the manipulator "
+                    "unknown manipulator key (the plan format knows the keys of the manipulator "
                     "description: [arm], [joints], [cables], [rail], [drives], [encoders])");
       if (key_line_[index] != 0)
         return fail(line_, key, "given twice (first on line " + std::to_string(key_line_[index]) + ")");
@@ -144,10 +149,6 @@ class Reader {
         serpentine::build_manipulator(given, DescriptionUnits::file, m, largest_node_id);
     if (!e.ok()) return e.key < 0 ? fail(end_line, "manipulator", e.message()) : key_fail(e.key, e.message());
     const DriveSpeeds& speeds = m.speeds;
-    plan_.cable_max_velocity = speeds.cable_max_velocity;
-    plan_.cable_max_acceleration = speeds.cable_max_acceleration;
-    plan_.feed_max_velocity = speeds.feed_max_velocity;
-    plan_.feed_max_acceleration = speeds.feed_max_acceleration;
     // Drive limits in counts, rounded down; every one must be at least 1.
     plan_.limits.max_velocity.resize(m.axes());
     plan_.limits.max_acceleration.resize(m.axes());
@@ -312,6 +313,7 @@ class Reader {
     plan_.limits.end_tolerance = tolerance;
     const std::string invalid = validation_error(m, plan_.limits);
     if (!invalid.empty()) return fail(line_, "end_tolerance_s", invalid);
+    if (!motion()) return false;
     next_line();
     if (!expect_key("steps", value)) return false;
     if (!parse_integer(value, count) || count < 1 || count > max_plan_steps)
@@ -322,7 +324,7 @@ class Reader {
     steps_line_ = line_;
     next_line();
     if (!expect_key("columns", value)) return false;
-    names_ = column_names(m.sections());
+    names_ = column_names(m.sections(), plan_.version);
     const std::vector<std::string> got = split(value);
     if (got.size() != names_.size())
       return fail(line_, "columns",
@@ -332,6 +334,53 @@ class Reader {
         return fail(line_, "columns",
                     "column " + std::to_string(c + 1) + " is '" + excerpt(got[c]) + "', expected '" +
                         names_[c] + "'");
+    return true;
+  }
+
+  // Version 2: `motion`, a continuous motion's parameters, `motion_duration_s` (version 1: stop
+  // and go, the times summed from the durations after the steps).
+  bool motion() {
+    plan_.motion = PlanMotion::stop_and_go;
+    plan_.stream = StreamOptions{};
+    if (plan_.version < 2) return true;
+    std::string value;
+    next_line();
+    if (!expect_key("motion", value)) return false;
+    if (value == "continuous")
+      plan_.motion = PlanMotion::continuous;
+    else if (value != "stop_and_go")
+      return fail(line_, "motion", "expected stop_and_go or continuous, got '" + excerpt(value) + "'");
+    if (plan_.motion == PlanMotion::continuous) {
+      StreamOptions& o = plan_.stream;
+      std::int64_t whole = 0;
+      next_line();
+      if (!expect_key("sync_period_s", value)) return false;
+      if (parse_real(value, o.period) != RealKind::number) o.period = -1;
+      if (const std::string why = sync_period_error(o.period); !why.empty())
+        return fail(line_, "sync_period_s", "'" + excerpt(value) + "': " + why);
+      next_line();
+      if (!expect_key("stream_grid", value)) return false;
+      if (!parse_integer(value, whole)) whole = -1;
+      if (const std::string why = stream_grid_error(whole); !why.empty())
+        return fail(line_, "stream_grid", "'" + excerpt(value) + "': " + why);
+      o.grid = static_cast<int>(whole);
+      next_line();
+      if (!expect_key("stream_margin", value)) return false;
+      if (parse_real(value, o.margin) != RealKind::number) o.margin = -1;
+      if (const std::string why = stream_margin_error(o.margin); !why.empty())
+        return fail(line_, "stream_margin", "'" + excerpt(value) + "': " + why);
+      next_line();
+      if (!expect_key("stream_capacity", value)) return false;
+      if (!parse_integer(value, whole)) whole = -1;
+      if (const std::string why = stream_capacity_error(whole, o.grid); !why.empty())
+        return fail(line_, "stream_capacity", "'" + excerpt(value) + "': " + why);
+      o.capacity = static_cast<int>(whole);
+    }
+    next_line();
+    if (!expect_key("motion_duration_s", value)) return false;
+    if (parse_real(value, plan_.motion_duration) != RealKind::number || !(plan_.motion_duration >= 0))
+      return fail(line_, "motion_duration_s", "expected a finite time >= 0 s, got '" + excerpt(value) + "'");
+    duration_line_ = line_;
     return true;
   }
 
@@ -363,6 +412,8 @@ class Reader {
   void reserve(int steps) {
     const int axes = plan_.manipulator.axes(), n = plan_.manipulator.sections();
     plan_.duration.conservativeResize(steps);
+    plan_.time.conservativeResize(steps);
+    step_lines_.resize(static_cast<std::size_t>(steps));
     plan_.base.conservativeResize(steps);
     plan_.target.conservativeResize(steps, axes);
     plan_.velocity.conservativeResize(steps, axes);
@@ -402,6 +453,11 @@ class Reader {
     if (!(duration >= 0)) return fail(line_, "duration_s", words[c] + ": expected a duration >= 0 s");
     plan_.duration[s] = duration;
     ++c;
+    step_lines_[static_cast<std::size_t>(s)] = line_;
+    if (plan_.version >= 2) {
+      if (!real(plan_.time[s])) return false;
+      ++c;
+    }
     for (int a = 0; a < axes; ++a, ++c) {
       std::int64_t& t = plan_.target(s, a);
       if (!whole(t)) return false;
@@ -512,6 +568,41 @@ class Reader {
     return true;
   }
 
+  // The times of the motion against what it gives (plan_timing.hpp). Version 1 files have none:
+  // they get the stop-and-go times.
+  bool timing() {
+    PlanTiming expected;
+    double tolerance = 1e-6;  // stop and go: the file's %.6f
+    if (plan_.motion == PlanMotion::continuous) {
+      try {
+        expected = continuous_timing(plan_.limits, plan_.target, plan_.stream);
+      } catch (const std::exception& e) {
+        return fail(duration_line_, "motion_duration_s", e.what());
+      }
+      tolerance = plan_.stream.period;
+    } else {
+      expected = stop_and_go_timing(plan_.duration);
+    }
+    if (plan_.version < 2) {
+      plan_.time = expected.time;
+      plan_.motion_duration = expected.duration;
+      return true;
+    }
+    const char* how = plan_.motion == PlanMotion::continuous
+                          ? " s (the continuous motion through the steps' targets), more than one sync_period_s apart"
+                          : " s (the durations summed), more than 1e-6 s apart";
+    for (int s = 0; s < plan_.steps(); ++s)
+      if (!(std::abs(plan_.time[s] - expected.time[s]) <= tolerance))
+        return fail(step_lines_[static_cast<std::size_t>(s)], "time_s",
+                    format_fixed6(plan_.time[s]) + " but the motion passes step " + std::to_string(s) + " at " +
+                        format_fixed6(expected.time[s]) + how);
+    if (!(std::abs(plan_.motion_duration - expected.duration) <= tolerance))
+      return fail(duration_line_, "motion_duration_s",
+                  format_fixed6(plan_.motion_duration) + " but the motion ends at " +
+                      format_fixed6(expected.duration) + how);
+    return true;
+  }
+
   std::istream& in_;
   Plan& plan_;
   const PlanReadOptions& options_;
@@ -521,7 +612,8 @@ class Reader {
   PlanError error_;
   int key_line_[description_key_count] = {};
   DescriptionValue values_[description_key_count];
-  int steps_ = 0, steps_line_ = 0;
+  int steps_ = 0, steps_line_ = 0, duration_line_ = 0;
+  std::vector<int> step_lines_;  // the line of every step read
   std::vector<std::string> names_;
 };
 

@@ -3,26 +3,38 @@
 // writes (serpentine.plan calls it), which the reader (plan_reader.hpp) reads back unchanged.
 
 #include <ostream>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "serpentine/manipulator_toml.hpp"
 #include "serpentine/plan_format.hpp"
+#include "serpentine/plan_timing.hpp"
 
 namespace serpentine {
 
-/// Writes `plan` in format version 1 (serpentine.plan writes through it too), so that a plan read
-/// and written again is unchanged.
+/// Writes `plan` (serpentine.plan writes through it too) in format version 2, or 1 when it was
+/// read from a version 1 file and moves stop and go, so that a plan read and written again is
+/// unchanged. Its `time` must hold one time per step (set_plan_motion, set_arrangements and the
+/// reader fill it): std::invalid_argument otherwise.
 inline void write_plan(std::ostream& out, const Plan& plan) {
   namespace text = detail::plan_text;
   const Manipulator& m = plan.manipulator;
   const int axes = m.axes(), steps = plan.steps();
+  const int version = plan.version == 1 && plan.motion == PlanMotion::stop_and_go ? 1 : plan_format_version;
+  if (version >= 2 && plan.time.size() != steps)
+    throw std::invalid_argument("write_plan: expected a time per step (" + std::to_string(steps) + "), got " +
+                                std::to_string(plan.time.size()));
   const auto row = [&](const char* key, const Counts& values) {
     out << key << " =";
     for (Eigen::Index a = 0; a < values.size(); ++a) out << ' ' << values[a];
     out << '\n';
   };
-  out << plan_format_name << ' ' << plan_format_version << '\n';
-  for (const char* line : text::comment_lines) out << line << '\n';
+  out << plan_format_name << ' ' << version << '\n';
+  if (version == 1)
+    for (const char* line : text::comment_lines_v1) out << line << '\n';
+  else
+    for (const char* line : text::comment_lines) out << line << '\n';
   for (const auto& [key, value] : plan.manipulator_entries)
     out << "manipulator." << key << " = " << value << '\n';
   out << "axes = " << axes << '\n';
@@ -33,12 +45,23 @@ inline void write_plan(std::ostream& out, const Plan& plan) {
   row("max_velocity", plan.limits.max_velocity);
   row("max_acceleration", plan.limits.max_acceleration);
   out << "end_tolerance_s = " << text::format_fixed6(plan.limits.end_tolerance) << '\n';
+  if (version >= 2) {
+    out << "motion = " << motion_name(plan.motion) << '\n';
+    if (plan.motion == PlanMotion::continuous) {
+      out << "sync_period_s = " << text::format_fixed6(plan.stream.period) << '\n';
+      out << "stream_grid = " << plan.stream.grid << '\n';
+      out << "stream_margin = " << text::format_short(plan.stream.margin) << '\n';
+      out << "stream_capacity = " << plan.stream.capacity << '\n';
+    }
+    out << "motion_duration_s = " << text::format_fixed6(plan.motion_duration) << '\n';
+  }
   out << "steps = " << steps << '\n';
   out << "columns =";
-  for (const std::string& name : text::column_names(m.sections())) out << ' ' << name;
+  for (const std::string& name : text::column_names(m.sections(), version)) out << ' ' << name;
   out << '\n';
   for (int s = 0; s < steps; ++s) {
     out << s << ' ' << text::format_fixed6(plan.duration[s]);
+    if (version >= 2) out << ' ' << text::format_fixed6(plan.time[s]);
     for (const CountMatrix* block : {&plan.target, &plan.velocity, &plan.acceleration})
       for (int a = 0; a < axes; ++a) out << ' ' << (*block)(s, a);
     out << ' ' << text::format_exact(plan.base[s]);
@@ -47,10 +70,39 @@ inline void write_plan(std::ostream& out, const Plan& plan) {
   }
 }
 
+/// How `plan` moves (`stream` for a continuous motion), and the times of that motion through its
+/// steps (plan_timing.hpp). Fails, changing nothing, on a parameter no plan file takes, naming it
+/// as the file does (`line` 0).
+inline PlanError set_plan_motion(Plan& plan, PlanMotion motion, const StreamOptions& stream = {}) {
+  namespace text = detail::plan_text;
+  PlanTiming timing;
+  if (motion == PlanMotion::continuous) {
+    for (const auto& [field, why] :
+         {std::pair{"sync_period_s", text::sync_period_error(stream.period)},
+          std::pair{"stream_grid", text::stream_grid_error(stream.grid)},
+          std::pair{"stream_margin", text::stream_margin_error(stream.margin)},
+          std::pair{"stream_capacity", text::stream_capacity_error(stream.capacity, stream.grid)}})
+      if (!why.empty()) return {0, field, why};
+    try {
+      timing = continuous_timing(plan.limits, plan.target, stream);
+    } catch (const std::exception& e) {
+      return {0, "motion_duration_s", e.what()};
+    }
+  } else {
+    timing = stop_and_go_timing(plan.duration);
+  }
+  plan.motion = motion;
+  plan.stream = motion == PlanMotion::continuous ? stream : StreamOptions{};
+  plan.time = timing.time;
+  plan.motion_duration = timing.duration;
+  return {};
+}
+
 /// Fills the steps of `plan` (whose manipulator and limits are set, e.g. by reading a plan)
 /// from arrangements: `angles` steps x 2N (alpha_1, theta_1, ...), `base` per step. Step 0 is
-/// the start; every later step is synchronised from the one before. Fails on the first
-/// arrangement outside the limits, naming its step (as `line`) and axis.
+/// the start; every later step is synchronised from the one before; the times follow the plan's
+/// motion (set_plan_motion). Fails on the first arrangement outside the limits, naming its step
+/// (as `line`) and axis.
 inline PlanError set_arrangements(Plan& plan, const StepAngles& angles, const Eigen::VectorXd& base) {
   const Manipulator& m = plan.manipulator;
   const int steps = static_cast<int>(base.size()), axes = m.axes();
@@ -84,7 +136,7 @@ inline PlanError set_arrangements(Plan& plan, const StepAngles& angles, const Ei
     plan.acceleration.row(s) = out.acceleration.transpose();
     from = out.target;
   }
-  return {};
+  return set_plan_motion(plan, plan.motion, plan.stream);
 }
 
 /// Sets the manipulator of `plan` as a plan file describes `arm` (the entries of its description
@@ -105,10 +157,6 @@ inline PlanError set_plan_manipulator(const Manipulator& arm, double end_toleran
   const DescriptionError e = build_manipulator(given, DescriptionUnits::file, plan.manipulator);
   if (!e.ok()) return {0, "manipulator", e.message()};
   const DriveSpeeds& s = plan.manipulator.speeds;
-  plan.cable_max_velocity = s.cable_max_velocity;
-  plan.cable_max_acceleration = s.cable_max_acceleration;
-  plan.feed_max_velocity = s.feed_max_velocity;
-  plan.feed_max_acceleration = s.feed_max_acceleration;
   try {
     plan.limits = drive_limits(plan.manipulator, s.cable_max_velocity, s.cable_max_acceleration,
                                s.feed_max_velocity, s.feed_max_acceleration, end_tolerance);

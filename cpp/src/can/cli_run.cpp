@@ -468,10 +468,6 @@ bool build_retract_plan(const Plan& plan, const std::vector<HistoryRow>& rows, P
   out = Plan{};
   out.manipulator_entries = plan.manipulator_entries;
   out.manipulator = plan.manipulator;
-  out.cable_max_velocity = plan.cable_max_velocity;
-  out.cable_max_acceleration = plan.cable_max_acceleration;
-  out.feed_max_velocity = plan.feed_max_velocity;
-  out.feed_max_acceleration = plan.feed_max_acceleration;
   out.limits = plan.limits;
   out.duration = Eigen::VectorXd::Zero(legs);
   out.target.resize(legs, axes);

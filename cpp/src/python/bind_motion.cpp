@@ -57,8 +57,28 @@ py::dict limits_dict(const DriveLimits& limits) {
   return out;
 }
 
+PlanMotion motion_of(const std::string& name) {
+  if (name == "continuous") return PlanMotion::continuous;
+  if (name == "stop_and_go") return PlanMotion::stop_and_go;
+  throw py::value_error("motion = '" + name + "': expected 'stop_and_go' or 'continuous'");
+}
+
+StreamOptions stream_of(double period, int grid, double margin, int capacity) {
+  StreamOptions o;
+  o.period = period, o.grid = grid, o.margin = margin, o.capacity = capacity;
+  return o;
+}
+
 py::dict plan_dict(const Plan& plan) {
   py::dict out;
+  out["version"] = plan.version;
+  out["motion"] = motion_name(plan.motion);
+  out["period"] = plan.stream.period;
+  out["grid"] = plan.stream.grid;
+  out["margin"] = plan.stream.margin;
+  out["capacity"] = plan.stream.capacity;
+  out["motion_duration"] = plan.motion_duration;
+  out["time"] = plan.time;
   py::list entries;
   for (const auto& [key, value] : plan.manipulator_entries) entries.append(py::make_tuple(key, value));
   out["manipulator_entries"] = entries;
@@ -278,6 +298,31 @@ void bind_motion(py::module_& m) {
       "The C++ plan reader: (None, plan dict) or ((line, field, message), None).");
 
   m.def(
+      "plan_timing",
+      [](const Manipulator& model, const IntArray& max_velocity, const IntArray& max_acceleration,
+         const IntArray& min_position, const IntArray& max_position, double end_tolerance,
+         const CountMatrix& target, const Eigen::VectorXd& duration, const std::string& motion, double period,
+         int grid, double margin, int capacity) {
+        Plan plan;
+        plan.limits =
+            limits_from(model, max_velocity, max_acceleration, min_position, max_position, end_tolerance);
+        if (target.cols() != model.axes() || target.rows() != duration.size())
+          throw py::value_error("target: expected " + std::to_string(duration.size()) + " x " +
+                                std::to_string(model.axes()) + ", got " + std::to_string(target.rows()) + " x " +
+                                std::to_string(target.cols()));
+        plan.target = target;
+        plan.duration = duration;
+        const PlanError error = set_plan_motion(plan, motion_of(motion), stream_of(period, grid, margin, capacity));
+        if (!error.ok()) throw py::value_error(error.field + ": " + error.message);
+        return py::make_tuple(plan.time, plan.motion_duration);
+      },
+      py::arg("model"), py::arg("max_velocity"), py::arg("max_acceleration"), py::arg("min_position"),
+      py::arg("max_position"), py::arg("end_tolerance"), py::arg("target"), py::arg("duration"), py::arg("motion"),
+      py::arg("period") = 0.01, py::arg("grid") = 16, py::arg("margin") = 0.97, py::arg("capacity") = 64,
+      "When the plan's motion passes every step (plan_timing.hpp): (time s (M,), motion duration s).\n"
+      "Raises ValueError naming a parameter no plan file takes ('sync_period_s: ...').");
+
+  m.def(
       "plan_manipulator",
       [](const Manipulator& arm, double end_tolerance) {
         Plan plan;
@@ -296,8 +341,14 @@ void bind_motion(py::module_& m) {
          const IntArray& max_velocity, const IntArray& max_acceleration, const IntArray& min_position,
          const IntArray& max_position, double end_tolerance, const Eigen::VectorXd& duration,
          const CountMatrix& target, const CountMatrix& velocity, const CountMatrix& acceleration,
-         const Eigen::VectorXd& base, const StepAngles& angles) {
+         const Eigen::VectorXd& base, const StepAngles& angles, int version, const std::string& motion,
+         double period, int grid, double margin, int capacity, const Eigen::VectorXd& time,
+         double motion_duration) {
         Plan plan;
+        plan.version = version;
+        plan.motion = motion_of(motion);
+        plan.stream = stream_of(period, grid, margin, capacity);
+        plan.motion_duration = motion_duration;
         plan.manipulator = model;
         plan.manipulator_entries = entries;
         plan.limits =
@@ -309,6 +360,8 @@ void bind_motion(py::module_& m) {
                                   std::to_string(axes));
         if (base.size() != steps || angles.rows() != steps || angles.cols() != 2 * model.sections())
           throw py::value_error("arrangements: expected one per step");
+        if (time.size() != steps) throw py::value_error("time: expected one per step");
+        plan.time = time;
         plan.duration = duration;
         plan.target = target;
         plan.velocity = velocity;
@@ -322,7 +375,10 @@ void bind_motion(py::module_& m) {
       py::arg("model"), py::arg("entries"), py::arg("max_velocity"), py::arg("max_acceleration"),
       py::arg("min_position"), py::arg("max_position"), py::arg("end_tolerance"), py::arg("duration"),
       py::arg("target"), py::arg("velocity"), py::arg("acceleration"), py::arg("base"), py::arg("angles"),
-      "The text of a plan file (the C++ writer): the manipulator lines as given, then the limits and steps.");
+      py::arg("version"), py::arg("motion"), py::arg("period"), py::arg("grid"), py::arg("margin"),
+      py::arg("capacity"), py::arg("time"), py::arg("motion_duration"),
+      "The text of a plan file (the C++ writer): the manipulator lines as given, then the limits, the\n"
+      "motion and the steps (version 1 only for a stop-and-go plan; times as given).");
 
   m.def(
       "rewrite_plan_text",

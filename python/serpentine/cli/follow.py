@@ -35,7 +35,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
     follow.add_argument(
         "--plan",
         metavar="FILE",
-        help="write the motion plan (serpentine-plan 1) that serpentine-can run executes",
+        help="write the motion plan (serpentine-plan 2) that serpentine-can run executes",
+    )
+    follow.add_argument(
+        "--motion",
+        choices=("continuous", "stop-and-go"),
+        default="continuous",
+        help="how the plan moves through its steps: without stopping (default; drives without cyclic "
+        "synchronous position run it stop-and-go) or from rest to rest at every step",
     )
     follow.add_argument("--no-progress", action="store_true", help="no progress bar on stderr for long runs")
     follow.set_defaults(run=_cmd_follow)
@@ -151,12 +158,19 @@ def _cmd_follow(args) -> int:
         from ..plan import write_plan
 
         try:
-            plan = write_plan(plan_file, m, planner.history)
+            plan = write_plan(plan_file, m, planner.history, motion=args.motion.replace("-", "_"))
         except OSError as exc:
             raise InputError(f"--plan {plan_file}: cannot write it: {exc.strerror or exc}") from None
+        if plan.motion == "continuous":
+            motion = (
+                f"{plan.motion_duration:.2f} s of continuous motion, "
+                f"{plan.stop_and_go_duration:.2f} s stop-and-go"
+            )
+        else:
+            motion = f"{plan.motion_duration:.2f} s of stop-and-go motion"
         print(
-            f"plan: {plan_file} ({plan.steps} steps, step 0 = the start; "
-            f"{plan.duration.sum():.2f} s of motion; serpentine-can check {plan_file})"
+            f"plan: {plan_file} ({plan.steps} steps, step 0 = the start; {motion}; "
+            f"serpentine-can check {plan_file})"
         )
     if plot is not None:
         from ..plots import plot_run

@@ -15,6 +15,9 @@ inline SetPointTable set_point_table(const Plan& plan) {
   table.acceleration = plan.acceleration;
   table.node_id = plan.manipulator.node_id;
   table.limits = plan.limits;
+  table.continuous = plan.motion == PlanMotion::continuous;
+  table.stream = plan.stream;
+  table.time = plan.time;
   return table;
 }
 

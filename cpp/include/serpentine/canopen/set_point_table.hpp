@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "serpentine/motion.hpp"
+#include "serpentine/setpoint_stream.hpp"
 
 namespace serpentine::canopen {
 
@@ -20,6 +21,15 @@ struct SetPointTable {
   /// Per axis: 0x607F and the bring-up profile (max velocity / acceleration), 0x607D:1/2; and
   /// the end tolerance of every step.
   DriveLimits limits;
+  /// How the plan moves through the steps: false, every step a profile-position move from rest
+  /// to rest (stop and go); true, continuously: the steps' targets streamed through a
+  /// SetpointStream with `stream` (its period the SYNC period), the profiles above being the
+  /// fallback for drives without cyclic synchronous position (0x6502 bit 7).
+  bool continuous = false;
+  StreamOptions stream;
+  /// s, per step: when the motion passes it (the plan file's time_s: for a continuous motion the
+  /// stream fed as plan_timing.hpp feeds it, for stop and go the durations summed).
+  Eigen::VectorXd time;
 
   int steps() const noexcept { return static_cast<int>(duration.size()); }
   int axes() const noexcept { return static_cast<int>(node_id.size()); }
