@@ -27,6 +27,11 @@ LAYOUTS = {
     "RPDO 607A (4 B), TPDO 6064+6041 (6 B)": (4, 6),
 }
 LOAD_CEILING = 0.5  # worst-case share of the bus the cyclic traffic may take
+# What the controller's continuous mode sends (docs/design.md §9.7, controller_stream.hpp): every
+# SYNC, RPDO1 = controlword 0x6040 + target 0x607A (6 bytes) to every axis, TPDO1 = position
+# actual 0x6064 + statusword 0x6041 (6 bytes) back, at a 10 ms SYNC.
+CONTROLLER_LAYOUT = "RPDO 607A+6040 (6 B), TPDO 6064+6041 (6 B)"
+CONTROLLER_PERIOD = 10e-3
 
 
 def frame_bits(data_bytes: int, worst: bool = True) -> int:
@@ -94,6 +99,7 @@ def run(scenario_name: str = "helix", period: float = 1e-3) -> dict:
     planner, arrangements = scenario.run()
     m = scenario.manipulator
     plan = plan_motion(m, arrangements)
+    demo_plan = plan_motion(m, planner.history)  # the start and the 200 steps: what the demo runs
     v = plan.limits.max_velocity.astype(float)
     a = plan.limits.max_acceleration.astype(float)
     started = time.perf_counter()
@@ -126,7 +132,13 @@ def run(scenario_name: str = "helix", period: float = 1e-3) -> dict:
         },
         "toppra": {"duration": optimum, "compute_s": toppra_time},
         "velocity_bound": float((np.abs(np.diff(plan.target, axis=0)).sum(axis=0) / v).max()),
+        "plan_file": {
+            "duration": demo_plan.motion_duration,
+            "period": demo_plan.stream.period,
+            "capacity": demo_plan.stream.capacity,
+        },
         "bus_load": loads,
+        "controller_bus_load": bus_load(CONTROLLER_PERIOD, *LAYOUTS[CONTROLLER_LAYOUT]),
     }
 
 
@@ -167,6 +179,14 @@ def report(numbers: dict, markdown) -> str:
         ],
         ["continuous, margin 1", f"{c['margin_1_duration']:.2f} s", ratio(c["margin_1_duration"]), "", ""],
         [
+            f"the plan file's continuous motion ({numbers['plan_file']['period'] * 1e3:g} ms SYNC, "
+            f"window {numbers['plan_file']['capacity']})",
+            f"{numbers['plan_file']['duration']:.2f} s",
+            ratio(numbers["plan_file"]["duration"]),
+            "",
+            "",
+        ],
+        [
             "toppra 0.6 optimum (cubic spline, 2001 grid points)",
             f"{optimum:.2f} s" if optimum else "n/a",
             "1.000x" if optimum else "",
@@ -184,7 +204,11 @@ def report(numbers: dict, markdown) -> str:
     periods = list(next(iter(numbers["bus_load"].values())).keys())
     load_header = ("CSP bus load at 1 Mbit/s (worst-case stuffing)", *periods)
     load_rows = [
-        [name, *(f"{v * 100:.0f} %" for v in by.values())] for name, by in numbers["bus_load"].items()
+        [
+            name + (" (the controller's)" if name == CONTROLLER_LAYOUT else ""),
+            *(f"{v * 100:.0f} %" for v in by.values()),
+        ]
+        for name, by in numbers["bus_load"].items()
     ]
     layout, period, load = choose_period(numbers["bus_load"])
     notes = (
@@ -195,7 +219,9 @@ def report(numbers: dict, markdown) -> str:
         "axis whose own set-points nearly turn back slows to near 0 there too). Joint deviation: "
         "every 3 ms sample through the cable inverse and the forward kinematics, distance to the path. "
         f"Bus: SYNC + 19 RPDOs + 19 TPDOs per period plus 19 heartbeats every {HEARTBEAT_PERIOD * 1e3:g} ms; "
-        f"chosen: {period} SYNC with {layout} ({load * 100:.0f} %, the shortest period under "
-        f"{LOAD_CEILING * 100:.0f} %: room for SDO, EMCY and retries)."
+        f"the shortest period under {LOAD_CEILING * 100:.0f} % (room for SDO, EMCY and retries): {period} "
+        f"with {layout} ({load * 100:.0f} %). The controller's continuous mode sends {CONTROLLER_LAYOUT} "
+        f"at a {CONTROLLER_PERIOD * 1e3:g} ms SYNC: {numbers['controller_bus_load'] * 100:.0f} % "
+        "(the controlword in every RPDO1; a 4-byte target RPDO would save the difference)."
     )
     return "\n".join([markdown(header, rows), "", markdown(load_header, load_rows), "", notes])

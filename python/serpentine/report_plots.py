@@ -18,6 +18,7 @@ __all__ = [
     "plot_position_errors",
     "plot_joint_angles",
     "plot_max_errors",
+    "plot_axis_velocities",
     "save_report_figures",
     "default_steps",
     "REPORT_FIGURES",
@@ -252,6 +253,50 @@ def plot_max_errors(run: MeasuredRun, out: str | Path, *, title: str = "") -> Pa
     ax.set_title(title or "position error per section over the run")
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_axis_velocities(
+    t, velocity, out: str | Path, *, sections: int, stops=None, title: str = "", note: str = ""
+) -> Path:
+    """The velocity of every axis over time: the 3N cables (mm/s of length change, a colour per
+    section, its three cables solid, dashed, dotted) above, the feed (mm/s of base displacement)
+    below. ``t`` (K,) s, ``velocity`` (K, 3N+1) mm/s; ``stops`` (3N+1,) the stops mid-path of
+    every axis, counted in the legend; ``note`` a line under the title."""
+    plt = _pyplot()
+    out = Path(out)
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(velocity, dtype=float)
+    colours = _section_colours(plt, sections)
+    fig, (top, bottom) = plt.subplots(
+        2, 1, figsize=(13, 8), sharex=True, layout="constrained", gridspec_kw={"height_ratios": [3, 1]}
+    )
+    fig.suptitle((title or "drive velocities over time") + (f"\n{note}" if note else ""))
+    styles = ("-", "--", ":")
+    for k in range(sections):
+        for c in range(3):
+            a = 3 * k + c
+            label = f"section {k + 1}" if c == 0 else None
+            top.plot(t, v[:, a], styles[c], color=colours[k], lw=0.9, label=label)
+    feed = v.shape[1] - 1
+    bottom.plot(t, v[:, feed], "-", color="0.2", lw=1.0, label="feed")
+    if stops is not None:
+        stops = np.asarray(stops)
+        cable_stops = int(stops[:feed].sum())
+        top.set_title(f"cables: length change rate ({cable_stops} stops mid-path over {feed} cables)")
+        bottom.set_title(f"feed: base velocity ({int(stops[feed])} stops mid-path)")
+    else:
+        top.set_title("cables: length change rate")
+        bottom.set_title("feed: base velocity")
+    top.set_ylabel("cable velocity (mm/s)")
+    bottom.set_ylabel("feed velocity (mm/s)")
+    bottom.set_xlabel("time (s)")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3)
+        ax.axhline(0.0, color="0.5", lw=0.6)
+    top.legend(loc="upper right", fontsize=8, ncol=min(sections, 6))
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out

@@ -63,6 +63,7 @@ from .executors import (
     ideal_drive_execution,
     trapezoid_positions,
 )
+from .motion import axis_motion
 from .report import DemoResult, imperfections_json, markdown
 from .serpentine_can import CAN_EXECUTABLE, CAN_HARNESS, _serpentine_can_execution, find_executable
 from .world import EncoderFault, Imperfections
@@ -217,6 +218,7 @@ _REPORT_FILES = (
     "position_error.png",
     "joint_angles.png",
     "max_error.png",
+    "velocities.png",
     "summary.md",
     "summary.json",
 )
@@ -257,7 +259,7 @@ def run_demo(
     from ..encoders import EncoderChain, EncoderLogWriter, Sampler, SimulatedTransport
     from ..plan import write_plan
     from ..planner import Planner
-    from ..report_plots import save_report_figures
+    from ..report_plots import plot_axis_velocities, save_report_figures
 
     wall = time.perf_counter()
     timings: dict[str, float] = {}
@@ -312,6 +314,7 @@ def run_demo(
                     failed_files[f"failed {name} attempt: {kept}"] = out / kept
             name = later[0]
     execution.notes[:0] = choice_notes
+    motion = axis_motion(execution, plan)
     bar.done()
     timings["execute"] = time.perf_counter() - t0
 
@@ -397,6 +400,16 @@ def run_demo(
         }
         for key, path in save_report_figures(run, out, title=sc.name).items():
             files[f"figure: {names.get(key, key)}"] = path
+        files["figure: drive velocities over time"] = plot_axis_velocities(
+            motion.t,
+            motion.velocity,
+            out / "velocities.png",
+            sections=m.sections,
+            stops=motion.stops,
+            title=f"{sc.name}: drive velocities over time ({execution.executor})",
+            note=f"{motion.duration:.2f} s until every step completed; "
+            f"{motion.total_stops} axis stops mid-path ({motion.axes_stopping} of {m.axes} axes)",
+        )
         bar.update(2)
         timings["figures"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - wall
@@ -417,6 +430,16 @@ def run_demo(
             "steps": plan.steps - 1,
             "duration_s": float(plan.duration.sum()),
             "base_travel_mm": float(plan.base[-1] - plan.base[0]),
+        },
+        "motion": {
+            "plan": plan.motion,
+            "planned_s": float(plan.motion_duration),
+            "stop_and_go_planned_s": float(plan.stop_and_go_duration),
+            "executed_s": float(execution.duration),
+            "axis_stops": motion.total_stops,
+            "axes_stopping": motion.axes_stopping,
+            "peak_cable_velocity_mm_s": float(np.abs(motion.velocity[:, :-1]).max(initial=0.0)),
+            "peak_feed_velocity_mm_s": float(np.abs(motion.velocity[:, -1]).max(initial=0.0)),
         },
         "encoder_period_s": period,
         "simulated_time_s": clock.now_ns() / 1e9,

@@ -59,6 +59,11 @@ class DemoResult:
                 f"{sum(m['rejected'].values())} rejected"
                 + (f" ({', '.join(f'{k} {v}' for k, v in m['rejected'].items())})" if m["rejected"] else ""),
             ),
+            (
+                "motion",
+                f"{s['motion']['executed_s']:.2f} s until every step completed, "
+                f"{s['motion']['axis_stops']} axis stops mid-path",
+            ),
             ("max error", f"{m['max_error_mm']:.3f} mm (section {m['max_error_section']})"),
             ("per section", " ".join(f"{r['max_error_mm']:.2f}" for r in m["sections"]) + " mm (max)"),
             ("tip at the end", f"{m['tip_final_error_mm']:.3f} mm"),
@@ -98,6 +103,15 @@ def markdown(summary: dict, run, imp: Imperfections, m: Manipulator, execution: 
         f"{s['plan']['duration_s']:.2f} s of "
         f"motion, base travel {s['plan']['base_travel_mm']:.1f} mm",
         f"- execution: **{execution.label}**: {execution.description}",
+        f"- motion: the plan moves {s['motion']['plan'].replace('_', ' ')} "
+        f"({s['motion']['planned_s']:.2f} s planned; {s['motion']['stop_and_go_planned_s']:.2f} s "
+        f"stop and go); the drives took **{s['motion']['executed_s']:.2f} s** until every step completed, "
+        f"with **{s['motion']['axis_stops']} axis stops mid-path** ({s['motion']['axes_stopping']} of "
+        f"{m.axes} axes; an axis at rest between two stretches of motion in the same direction, "
+        "from the drives' positions every 1 ms, rest being under the axis' acceleration limit "
+        "times 1 ms); peak velocities "
+        f"{s['motion']['peak_cable_velocity_mm_s']:.2f} mm/s (cables), "
+        f"{s['motion']['peak_feed_velocity_mm_s']:.2f} mm/s (feed)",
     ]
     lines += [f"  - {note}" for note in execution.notes]
     if not execution.over_can:
