@@ -49,21 +49,6 @@ def bus_load(period: float, rpdo_bytes: int, tpdo_bytes: int, axes: int = 19) ->
     return (per_sync / period + heartbeat) / BITRATE
 
 
-def axis_stops(velocities: np.ndarray, threshold: float = 1.0) -> int:
-    """Times an axis comes to rest (|v| <= threshold counts/s) between two stretches of motion in
-    the same direction, summed over the axes: stops a reversal does not explain."""
-    stops = 0
-    for v in np.asarray(velocities).T:
-        moving = np.abs(v) > threshold
-        # A rest between two moving samples of the same sign.
-        edges = np.flatnonzero(np.diff(moving.astype(int)) == -1)  # moving -> rest
-        for e in edges:
-            later = np.flatnonzero(moving[e + 1 :])
-            if later.size and np.sign(v[e]) == np.sign(v[e + 1 + later[0]]):
-                stops += 1
-    return stops
-
-
 def stop_and_go_stops(target: np.ndarray) -> int:
     """Stops of the stop-and-go executor: every step ends at rest, so an axis that moves in two
     consecutive steps in the same direction stops between them."""
@@ -71,27 +56,10 @@ def stop_and_go_stops(target: np.ndarray) -> int:
     return int(((d[1:] * d[:-1]) > 0).sum())
 
 
-def toppra_duration(q: np.ndarray, v: np.ndarray, a: np.ndarray, gridpoints: int = 2001) -> float | None:
-    try:
-        import toppra as ta
-        import toppra.algorithm as algo
-        import toppra.constraint as constraint
-    except ImportError:
-        return None
-    ta.setup_logging("WARNING")
-    path = ta.SplineInterpolator(np.linspace(0, 1, len(q)), q)
-    constraints = [
-        constraint.JointVelocityConstraint(np.vstack([-v, v]).T),
-        constraint.JointAccelerationConstraint(np.vstack([-a, a]).T),
-    ]
-    grid = np.linspace(0, 1, gridpoints)
-    trajectory = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    return float(trajectory.compute_trajectory(0, 0).duration)
-
-
 def run(scenario_name: str = "helix", period: float = 1e-3) -> dict:
     """Every number of the section."""
     from serpentine import scenarios
+    from serpentine.demo.motion import axis_stops, toppra_duration
     from serpentine.plan import plan_motion
     from serpentine.trajectory import joint_path_deviation, plan_trajectory
 
@@ -101,13 +69,12 @@ def run(scenario_name: str = "helix", period: float = 1e-3) -> dict:
     plan = plan_motion(m, arrangements)
     demo_plan = plan_motion(m, planner.history)  # the start and the 200 steps: what the demo runs
     v = plan.limits.max_velocity.astype(float)
-    a = plan.limits.max_acceleration.astype(float)
     started = time.perf_counter()
     motion = plan_trajectory(plan, period=period)
     compute = time.perf_counter() - started
     exact = plan_trajectory(plan, period=period, margin=1.0)
     started = time.perf_counter()
-    optimum = toppra_duration(plan.target.astype(float), v, a)
+    optimum = toppra_duration(plan)
     toppra_time = time.perf_counter() - started
     every = max(1, int(round(3e-3 / period)))  # a sample every 3 ms: ~30 per set-point
     deviation = joint_path_deviation(m, motion.positions[::every], planner.path)
@@ -124,7 +91,7 @@ def run(scenario_name: str = "helix", period: float = 1e-3) -> dict:
         "continuous": {
             "duration": motion.duration,
             "margin_1_duration": exact.duration,
-            "stops": axis_stops(motion.velocities),
+            "stops": int(axis_stops(motion.velocities, 1.0).sum()),
             "path_stops": motion.stops,
             "compute_s": compute,
             "max_joint_deviation_mm": float(deviation.max()),

@@ -86,8 +86,9 @@ def test_the_demo_reports_the_motion(tmp_path):
     motion = summary["motion"]
     assert motion["plan"] == "continuous"
     assert motion["executed_s"] == pytest.approx(result.execution.duration)
-    assert motion["axis_stops"] > 0  # ideal drives run the plan's trapezoids, stop and go
+    assert motion["axis_stops"] == 0  # ideal drives run the continuous plan's set-points
     text = (tmp_path / "summary.md").read_text()
-    assert f"with **{motion['axis_stops']} axis stops mid-path**" in text
+    assert f"axis stops mid-path: {motion['axis_stops']} (" in text
+    assert motion["max_joint_deviation_mm"] < 0.1
     assert "![drive velocities over time](velocities.png)" in text
     assert any(line.startswith("motion ") for line in result.lines())

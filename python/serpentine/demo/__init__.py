@@ -63,7 +63,7 @@ from .executors import (
     ideal_drive_execution,
     trapezoid_positions,
 )
-from .motion import axis_motion
+from .motion import axis_motion, joint_deviation, toppra_duration
 from .report import DemoResult, imperfections_json, markdown
 from .serpentine_can import CAN_EXECUTABLE, CAN_HARNESS, _serpentine_can_execution, find_executable
 from .world import EncoderFault, Imperfections
@@ -315,6 +315,8 @@ def run_demo(
             name = later[0]
     execution.notes[:0] = choice_notes
     motion = axis_motion(execution, plan)
+    deviation = joint_deviation(execution, m, planner.path)
+    optimum = toppra_duration(plan)
     bar.done()
     timings["execute"] = time.perf_counter() - t0
 
@@ -428,7 +430,9 @@ def run_demo(
         "plan": {
             "file": plan_path.name,
             "steps": plan.steps - 1,
-            "duration_s": float(plan.duration.sum()),
+            "motion": plan.motion,
+            "duration_s": float(plan.motion_duration),
+            "stop_and_go_s": float(plan.stop_and_go_duration),
             "base_travel_mm": float(plan.base[-1] - plan.base[0]),
         },
         "motion": {
@@ -436,6 +440,9 @@ def run_demo(
             "planned_s": float(plan.motion_duration),
             "stop_and_go_planned_s": float(plan.stop_and_go_duration),
             "executed_s": float(execution.duration),
+            "toppra_s": optimum,
+            "ratio_to_toppra": None if optimum is None else float(execution.duration / optimum),
+            "max_joint_deviation_mm": deviation,
             "axis_stops": motion.total_stops,
             "axes_stopping": motion.axes_stopping,
             "peak_cable_velocity_mm_s": float(np.abs(motion.velocity[:, :-1]).max(initial=0.0)),

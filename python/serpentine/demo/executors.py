@@ -24,6 +24,10 @@ __all__ = [
     "trapezoid_positions",
 ]
 
+#: 0x6502 of the simulated drives that run a continuous plan: profile position and cyclic
+#: synchronous position.
+CSP_DRIVE_MODES = 0x81
+
 #: Executors in the order ``auto`` tries them.
 EXECUTORS = ("python", "serpentine-can", "ideal-drives")
 
@@ -103,8 +107,43 @@ def trapezoid_positions(plan, times) -> np.ndarray:
     return origin + travel
 
 
+def continuous_positions(plan):
+    """The set-points of a continuous plan's motion (``serpentine.trajectory``, the plan's SYNC
+    period, grid and margin), as a function of time: times (K,) -> positions (K, A) counts."""
+    from ..trajectory import plan_trajectory
+
+    s = plan.stream
+    motion = plan_trajectory(plan, period=s.period, grid=s.grid, margin=s.margin)
+    times = np.arange(motion.positions.shape[0]) * motion.period
+
+    def positions(at):
+        at = np.asarray(at, dtype=float).reshape(-1)
+        return np.column_stack(
+            [np.interp(at, times, motion.positions[:, a]) for a in range(plan.target.shape[1])]
+        )
+
+    return positions
+
+
 def ideal_drive_execution(plan) -> Execution:
-    """The ``ideal-drives`` executor: no CAN; the drives run the plan's trapezoids exactly."""
+    """The ``ideal-drives`` executor: no CAN; the drives run the plan's motion exactly: its
+    trapezoids stop and go, or the continuous motion's set-points."""
+    if plan.motion == "continuous":
+        end = np.maximum.accumulate(np.asarray(plan.time, dtype=float))
+        end[-1] = max(end[-1], plan.motion_duration)
+        return Execution(
+            executor="ideal-drives",
+            label="ideal drives, NOT CAN (the plan's continuous set-points taken as the drives' motion)",
+            description=(
+                "no CAN frame was sent: every axis was taken to follow the plan's continuous motion "
+                "(the set-point stream through the steps' targets, every SYNC period) exactly, which is "
+                "what simulated drives in cyclic synchronous position do within their following error"
+            ),
+            over_can=False,
+            step_start=np.concatenate([[0.0], end[:-1]]),
+            step_end=end,
+            profile=continuous_positions(plan),
+        )
     end = np.cumsum(plan.duration)
     start = np.concatenate([[0.0], end[:-1]])
     return Execution(
@@ -163,7 +202,14 @@ def _python_can_execution(plan, plan_path: Path, out: Path, progress) -> Executi
 
     history = out / "history.sqlite"
     _remove_history(history)
-    network = scan.SimulatedNetwork.for_plan(plan)
+    continuous = plan.motion == "continuous"
+    configs = []
+    for node, at in zip(plan.node_ids, plan.target[0], strict=True):
+        config = scan.DriveConfig(node_id=int(node), initial_position=int(at))
+        if continuous:
+            config.supported_modes = CSP_DRIVE_MODES
+        configs.append(config)
+    network = scan.SimulatedNetwork(configs)
     ends: dict[int, float] = {}
     progress.stage("executing (python CAN)", plan.steps)
 
@@ -182,6 +228,7 @@ def _python_can_execution(plan, plan_path: Path, out: Path, progress) -> Executi
             progress=on_progress,
             record_frames=True,
             simulated=True,
+            motion="continuous" if continuous else "profile",
         )
         result = runner.run()
     finally:
@@ -200,11 +247,18 @@ def _python_can_execution(plan, plan_path: Path, out: Path, progress) -> Executi
         )
     return Execution(
         executor="python",
-        label="CAN: the Python runner serpentine.can over python-can, simulated CiA 402 drives",
+        label="CAN: the Python runner serpentine.can over python-can, simulated CiA 402 drives"
+        + (", continuous (CSP)" if runner.controller.continuous else ""),
         description=(
             "the plan file was run by serpentine.can.PlanRunner (the C++ sans-IO controller of "
             "serpentine-can) on a python-can virtual bus against 19 simulated CiA 402 drives "
-            "(serpentine.can.SimulatedNetwork) in simulated time; the drives' positions are their "
+            "(serpentine.can.SimulatedNetwork) in simulated time, "
+            + (
+                "in cyclic synchronous position (a set-point every SYNC, the steps passed without stopping)"
+                if runner.controller.continuous
+                else "in profile position (every step from rest to rest)"
+            )
+            + "; the drives' positions are their "
             f"TPDO1 position actual values in the CAN log ({tpdos} TPDO1s)"
         ),
         over_can=True,

@@ -17,7 +17,14 @@ import numpy as np
 
 from ..cables import counts_to_mm
 
-__all__ = ["AxisMotion", "axis_motion", "axis_stops", "SAMPLE_PERIOD_S"]
+__all__ = [
+    "AxisMotion",
+    "axis_motion",
+    "axis_stops",
+    "joint_deviation",
+    "toppra_duration",
+    "SAMPLE_PERIOD_S",
+]
 
 #: s between the samples the velocities are taken from (finer than any SYNC period the
 #: executors use, so that a rest of one SYNC period between two TPDOs shows).
@@ -90,3 +97,37 @@ def axis_motion(execution, plan, period: float = SAMPLE_PERIOD_S) -> AxisMotion:
     threshold = plan.limits.max_acceleration.astype(float) * period
     stops = axis_stops(velocity_counts, threshold)
     return AxisMotion(0.5 * (t[1:] + t[:-1]), velocity, stops, threshold, float(execution.duration))
+
+
+def joint_deviation(execution, m, path, every: float = 0.03) -> float:
+    """mm: how far any joint strayed from the follow-the-leader ``path`` (P, 3) over the run, the
+    drives' positions every ``every`` s through the cable inverse and the forward kinematics
+    (:func:`serpentine.trajectory.joint_path_deviation`)."""
+    from ..trajectory import joint_path_deviation
+
+    t = np.arange(0.0, execution.duration + every, every)
+    return float(joint_path_deviation(m, execution.positions_at(t), path).max())
+
+
+def toppra_duration(plan, gridpoints: int = 2001) -> float | None:
+    """s: the time-optimal traversal of the plan's set-points within its drive limits by toppra
+    (an independent library, cubic spline through the set-points), or None when toppra is not
+    installed (it is a test and bench dependency, not a runtime one)."""
+    try:
+        import toppra as ta
+        import toppra.algorithm as algo
+        import toppra.constraint as constraint
+    except ImportError:
+        return None
+    ta.setup_logging("WARNING")
+    q = plan.target.astype(float)
+    v = plan.limits.max_velocity.astype(float)
+    a = plan.limits.max_acceleration.astype(float)
+    path = ta.SplineInterpolator(np.linspace(0, 1, len(q)), q)
+    constraints = [
+        constraint.JointVelocityConstraint(np.vstack([-v, v]).T),
+        constraint.JointAccelerationConstraint(np.vstack([-a, a]).T),
+    ]
+    grid = np.linspace(0, 1, gridpoints)
+    trajectory = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+    return float(trajectory.compute_trajectory(0, 0).duration)

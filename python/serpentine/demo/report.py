@@ -48,22 +48,15 @@ class DemoResult:
             ("scenario", f"{s['scenario']}: {s['description']}"),
             ("arm", s["arm"]),
             ("executor", s["executor"]["label"]),
-            (
-                "plan",
-                f"{s['plan']['steps']} steps after step 0 (the start), "
-                f"{s['plan']['duration_s']:.2f} s of motion",
-            ),
+            ("plan", f"{s['plan']['steps']} steps after step 0 (the start), {_plan_motion(s['plan'])}"),
             (
                 "encoder samples",
                 f"{m['samples']} every {s['encoder_period_s'] * 1e3:g} ms, {m['accepted']} accepted, "
                 f"{sum(m['rejected'].values())} rejected"
                 + (f" ({', '.join(f'{k} {v}' for k, v in m['rejected'].items())})" if m["rejected"] else ""),
             ),
-            (
-                "motion",
-                f"{s['motion']['executed_s']:.2f} s until every step completed, "
-                f"{s['motion']['axis_stops']} axis stops mid-path",
-            ),
+            ("motion", _executed(s["motion"])),
+            ("joints", f"within {s['motion']['max_joint_deviation_mm']:.3f} mm of the path"),
             ("max error", f"{m['max_error_mm']:.3f} mm (section {m['max_error_section']})"),
             ("per section", " ".join(f"{r['max_error_mm']:.2f}" for r in m["sections"]) + " mm (max)"),
             ("tip at the end", f"{m['tip_final_error_mm']:.3f} mm"),
@@ -77,6 +70,24 @@ class DemoResult:
         ]
         width = max(len(k) for k, _ in rows)
         return [f"{k:<{width}}  {v}" for k, v in rows]
+
+
+def _plan_motion(plan: dict) -> str:
+    if plan["motion"] == "continuous":
+        return f"{plan['duration_s']:.2f} s of continuous motion ({plan['stop_and_go_s']:.2f} s stop-and-go)"
+    return f"{plan['duration_s']:.2f} s of stop-and-go motion"
+
+
+def _executed(motion: dict) -> str:
+    toppra = (
+        f" ({motion['ratio_to_toppra']:.2f}x toppra's optimum {motion['toppra_s']:.2f} s)"
+        if motion["toppra_s"]
+        else " (toppra not installed: no optimum to compare)"
+    )
+    return (
+        f"{motion['executed_s']:.2f} s until every step completed{toppra}, "
+        f"{motion['axis_stops']} axis stops mid-path"
+    )
 
 
 def imperfections_json(imp: Imperfections, m: Manipulator) -> dict:
@@ -100,13 +111,14 @@ def markdown(summary: dict, run, imp: Imperfections, m: Manipulator, execution: 
         "## What ran",
         "",
         f"- plan: `{s['plan']['file']}`, {s['plan']['steps']} steps after step 0 (the start), "
-        f"{s['plan']['duration_s']:.2f} s of "
-        f"motion, base travel {s['plan']['base_travel_mm']:.1f} mm",
+        f"{_plan_motion(s['plan'])}, base travel {s['plan']['base_travel_mm']:.1f} mm",
         f"- execution: **{execution.label}**: {execution.description}",
         f"- motion: the plan moves {s['motion']['plan'].replace('_', ' ')} "
         f"({s['motion']['planned_s']:.2f} s planned; {s['motion']['stop_and_go_planned_s']:.2f} s "
-        f"stop and go); the drives took **{s['motion']['executed_s']:.2f} s** until every step completed, "
-        f"with **{s['motion']['axis_stops']} axis stops mid-path** ({s['motion']['axes_stopping']} of "
+        f"stop and go); the drives took **{_executed(s['motion'])}**; every joint within "
+        f"**{s['motion']['max_joint_deviation_mm']:.3f} mm** of the follow-the-leader path (the drives' "
+        "positions every 30 ms through the cable inverse and the forward kinematics); "
+        f"axis stops mid-path: {s['motion']['axis_stops']} ({s['motion']['axes_stopping']} of "
         f"{m.axes} axes; an axis at rest between two stretches of motion in the same direction, "
         "from the drives' positions every 1 ms, rest being under the axis' acceleration limit "
         "times 1 ms); peak velocities "

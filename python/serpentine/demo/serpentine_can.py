@@ -72,7 +72,8 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
         stderr=subprocess.STDOUT,
     )
     host = subprocess.Popen(
-        [exe, "run", str(plan_path), "--bus", f"fd:{host_end.fileno()}", "--history", str(history), "--rt"],
+        [exe, "run", str(plan_path), "--bus", f"fd:{host_end.fileno()}", "--history", str(history), "--rt"]
+        + ["--motion", "continuous" if plan.motion == "continuous" else "profile"],
         pass_fds=(host_end.fileno(),),
         stdout=host_log,
         stderr=subprocess.STDOUT,
@@ -81,7 +82,7 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
     sim_end.close()
     relay = threading.Thread(target=_relay, args=(host_relay, sim_relay, records), daemon=True)
     relay.start()
-    expected = float(plan.duration.sum())
+    expected = float(plan.motion_duration)
     progress.stage("executing (serpentine-can, real time)", max(1, round(expected)))
     limit = 1.5 * expected + 30.0
     try:
