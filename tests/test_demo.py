@@ -18,7 +18,7 @@ FIGURES = ["run.png", *REPORT_FIGURES.values()]
 def helix_plan():
     s = scenarios.get("helix")
     planner, _ = s.run()
-    return plan.plan_motion(s.manipulator, planner.history[:31])
+    return plan.plan_motion(s.manipulator, planner.history[:31], motion="stop_and_go")
 
 
 @pytest.fixture(scope="module")
@@ -54,8 +54,8 @@ def test_summary_has_the_numbers(quick_report):
     text = (result.out / "summary.md").read_text()
     assert "NOT CAN" in text and "No CAN frames were exchanged" in text
     assert "| section |" in text and "![" in text
-    # about 10 s of simulated motion (wall time is not asserted: it depends on the machine's load)
-    assert summary["simulated_time_s"] > 9.0
+    # about 3 s of continuous motion (wall time is not asserted: it depends on the machine's load)
+    assert summary["simulated_time_s"] > summary["plan"]["duration_s"] > 3.0
 
 
 def test_report_files_read_back(quick_report):
@@ -164,11 +164,16 @@ def test_can_executors_move_the_drives_to_the_plan(tmp_path, executor):
     assert ex.executor == executor and ex.over_can and result.summary["executor"]["over_can"]
     assert (tmp_path / "can.log").stat().st_size > 10_000 and (tmp_path / "history.sqlite").is_file()
     p = plan.read_plan(result.files["plan"])
-    # the TPDO1 positions just before each step is reported done are the plan's targets
+    # the drives pass through the plan's targets just before each step is reported done: at rest
+    # (stop and go), or all at once on the way (continuous: the TPDO1 positions, linear between
+    # two, within a few counts of every target at one instant)
+    assert p.motion == "continuous"
+    if executor == "python":
+        assert "continuous (CSP)" in ex.label
     for s in range(1, p.steps):
-        window = ex.step_end[s] - np.linspace(0.0, 0.05, 51)
+        window = ex.step_end[s] - np.linspace(0.0, 0.1, 401)
         miss = np.abs(ex.positions_at(window) - p.target[s]).max(axis=1)
-        assert miss.min() <= 2, (s, miss.min())
+        assert miss.min() <= 10, (s, miss.min())
     assert "NOT CAN" not in (tmp_path / "summary.md").read_text()
     # a perfect arm driven over CAN is measured where the plan puts it
     assert result.run.errors().max[-1] < 0.5

@@ -16,7 +16,7 @@ Stages (``serpentine demo`` runs them all; :func:`run_demo` is the same from Pyt
        ``serpentine-can-sim --fd M`` (found in ``$SERPENTINE_CAN_BIN_DIR``, on PATH or in a
        build tree of the checkout, ``build*/[cpp/]cpp/src/can``), each on a
        ``socketpair(AF_UNIX, SOCK_SEQPACKET)`` whose other end this process relays to the
-       other and logs; in **real time** (the plan's duration, about 62 s for the helix, plus
+       other and logs; in **real time** (the plan's duration, about 20 s for the helix, plus
        bring-up); it leaves ``can.log``, ``history.sqlite``, the
        programs' output and the drive simulator's report;
    ``ideal-drives``
@@ -444,6 +444,10 @@ def run_demo(
             "ratio_to_toppra": None if optimum is None else float(execution.duration / optimum),
             "max_joint_deviation_mm": deviation,
             "axis_stops": motion.total_stops,
+            "sample_period_s": motion.period,
+            "rest": "no count of motion over two TPDO periods"
+            if execution.timeline is not None
+            else "under the axis' acceleration limit times the sample period",
             "axes_stopping": motion.axes_stopping,
             "peak_cable_velocity_mm_s": float(np.abs(motion.velocity[:, :-1]).max(initial=0.0)),
             "peak_feed_velocity_mm_s": float(np.abs(motion.velocity[:, -1]).max(initial=0.0)),

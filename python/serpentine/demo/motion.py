@@ -3,10 +3,15 @@ the executor gave (TPDO1 position actual values for the CAN executors), and the 
 
 Stop and go, every axis comes to rest at the end of every step; continuously it should not.
 A stop is counted as in bench/continuous_bench.py: an axis at rest between two stretches of
-motion in the same direction (a reversal explains a rest; a stop mid-path does not). Sampled
-every millisecond, an axis that comes to rest for an instant (a drive's trapezoid ends and the
-next begins) shows at most its acceleration limit times the sample period over the interval that
-holds the instant: that speed is "at rest" here (0.1 mm/s for the prototype's cables).
+motion in the same direction (a reversal explains a rest; a stop mid-path does not). What "at
+rest" can mean depends on what the positions are:
+
+- exact profiles (ideal drives), sampled every millisecond: an axis that comes to rest for an
+  instant (a trapezoid ends, the next begins) shows at most its acceleration limit times the
+  sample period over the interval that holds the instant (0.1 mm/s for the prototype's cables);
+- whole counts reported every TPDO (the CAN executors), differenced over two TPDO periods: no
+  count of motion in that window (slower than 0.05 mm/s for the cables at a 10 ms SYNC). A
+  drive moving slower than that cannot be told from one at rest.
 """
 
 from __future__ import annotations
@@ -60,7 +65,9 @@ class AxisMotion:
     stops : numpy.ndarray (A,)
         Stops mid-path of every axis (:func:`axis_stops`, under :attr:`threshold` counts/s).
     threshold : numpy.ndarray (A,)
-        counts/s under which an axis is at rest: its acceleration limit times the sample period.
+        counts/s under which an axis is at rest (see the module's words).
+    period : float
+        s between the samples.
     duration : float
         s until every step completed.
     """
@@ -70,6 +77,7 @@ class AxisMotion:
     stops: np.ndarray
     threshold: np.ndarray
     duration: float
+    period: float
 
     @property
     def total_stops(self) -> int:
@@ -88,15 +96,21 @@ def axis_motion(execution, plan, period: float = SAMPLE_PERIOD_S) -> AxisMotion:
     interval. A drive that reports the same position in two TPDOs rests between them. ``plan``
     (a :class:`serpentine.plan.Plan`) gives the arm and the acceleration limits."""
     m = plan.manipulator
+    if execution.timeline is not None:  # whole counts every TPDO: two TPDO periods, one count
+        gaps = [np.diff(t) for t, _ in execution.timeline if t.size > 1]
+        tpdo = float(np.median(np.concatenate(gaps))) if gaps else period
+        period = max(period, 2.0 * tpdo)
+        threshold = np.full(m.axes, 0.5 / period)
+    else:
+        threshold = plan.limits.max_acceleration.astype(float) * period
     t = np.arange(0.0, execution.duration + period, period)
     if t.size < 2:
         t = np.array([0.0, period])
     counts = execution.positions_at(t)
     velocity_counts = np.diff(counts, axis=0) / period
     velocity = np.diff(counts_to_mm(m, counts), axis=0) / period
-    threshold = plan.limits.max_acceleration.astype(float) * period
     stops = axis_stops(velocity_counts, threshold)
-    return AxisMotion(0.5 * (t[1:] + t[:-1]), velocity, stops, threshold, float(execution.duration))
+    return AxisMotion(0.5 * (t[1:] + t[:-1]), velocity, stops, threshold, float(execution.duration), period)
 
 
 def joint_deviation(execution, m, path, every: float = 0.03) -> float:

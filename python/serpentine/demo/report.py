@@ -120,8 +120,8 @@ def markdown(summary: dict, run, imp: Imperfections, m: Manipulator, execution: 
         "positions every 30 ms through the cable inverse and the forward kinematics); "
         f"axis stops mid-path: {s['motion']['axis_stops']} ({s['motion']['axes_stopping']} of "
         f"{m.axes} axes; an axis at rest between two stretches of motion in the same direction, "
-        "from the drives' positions every 1 ms, rest being under the axis' acceleration limit "
-        "times 1 ms); peak velocities "
+        f"from the drives' positions every {s['motion']['sample_period_s'] * 1e3:g} ms: "
+        f"{s['motion']['rest']}); peak velocities "
         f"{s['motion']['peak_cable_velocity_mm_s']:.2f} mm/s (cables), "
         f"{s['motion']['peak_feed_velocity_mm_s']:.2f} mm/s (feed)",
     ]

@@ -77,10 +77,11 @@ class Imperfections:
     angle_noise_deg: float = 0.01
     encoder_noise_counts: float = 0.5
     encoder_faults: tuple[EncoderFault, ...] = (
-        EncoderFault(sample=45, kind="bit_flip", device=3),
-        EncoderFault(sample=123, kind="miso_low", samples=3),
-        EncoderFault(sample=301, kind="bit_flip", device=10),
-        EncoderFault(sample=702, kind="miso_low", samples=2),
+        # Within the continuous helix (about 400 samples) and the first two within --quick (74).
+        EncoderFault(sample=20, kind="bit_flip", device=3),
+        EncoderFault(sample=45, kind="miso_low", samples=3),
+        EncoderFault(sample=150, kind="bit_flip", device=10),
+        EncoderFault(sample=300, kind="miso_low", samples=2),
     )
     seed: int = 2019
 
