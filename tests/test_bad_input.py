@@ -147,7 +147,7 @@ PLAN_CASES = [  # (line prefix, new line, field, part of the message)
     ("steps = ", "steps = 100000000", "steps", "1 .. 1000000"),
     ("steps = ", f"steps = {HUGE}", "steps", "1 .. 1000000"),
     ("serpentine-plan", "serpentine-plan \x00\xff\x1b[2J" + "z" * 300, "version", "\\x00"),
-    ("0 ", f"0 0.000000 {HUGE}" + " 0" * 69, "target[0]", "whole number"),
+    ("0 ", f"0 0.000000 0.000000 {HUGE}" + " 0" * 69, "target[0]", "whole number"),
 ]
 
 

@@ -525,11 +525,12 @@ def test_check_accepts_a_plan_and_rejects_a_malformed_one_with_line_and_field(he
     path, _ = helix
     ok = subprocess.run([CAN, "check", str(path)], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
-    assert "serpentine-plan 1: valid" in ok.stdout and f"steps         {STEPS}" in ok.stdout
+    assert "serpentine-plan 2: valid" in ok.stdout and f"steps         {STEPS}" in ok.stdout
+    assert "motion        continuous, " in ok.stdout
     lines = path.read_text().splitlines(keepends=True)
     n = next(i for i, line in enumerate(lines) if line.startswith("2 "))
     words = lines[n].split(" ")
-    words[2 + 3] = "12x"  # target[3] of step 2
+    words[3 + 3] = "12x"  # target[3] of step 2 (after step, duration_s, time_s)
     lines[n] = " ".join(words)
     bad = tmp_path / "bad.plan"
     bad.write_text("".join(lines))

@@ -25,12 +25,17 @@ int command_check(const std::string& path) {
   }
   std::printf("plan          %s\n", path.c_str());
   std::printf("sha256        %s\n", sha256_hex(text).c_str());
-  std::printf("format        %s %d: valid\n", plan_format_name, plan_format_version);
+  std::printf("format        %s %d: valid\n", plan_format_name, plan.version);
   std::printf("manipulator   %d sections, %d axes, node ids", m.sections(), m.axes());
   for (int a = 0; a < m.axes(); ++a) std::printf(" %d", m.node_id[a]);
   std::printf("\nsteps         %d (step 0 = the start), motion %.3f s, longest step %d (%.6f s)\n",
               plan.steps(), total, longest_step, longest);
   std::printf("end tolerance %.6f s\n", plan.limits.end_tolerance);
+  if (plan.motion == PlanMotion::continuous)
+    std::printf("motion        continuous, %.3f s (SYNC %.0f ms), stop-and-go %.3f s\n", plan.motion_duration,
+                plan.stream.period * 1e3, total);
+  else
+    std::printf("motion        stop-and-go, %.3f s\n", plan.motion_duration);
   std::printf("%4s %5s %12s %12s %12s %12s %9s %9s\n", "axis", "node", "min target", "max target",
               "min limit", "max limit", "v used %", "a used %");
   for (int a = 0; a < m.axes(); ++a) {
