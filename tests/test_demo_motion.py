@@ -16,7 +16,7 @@ from serpentine.report_plots import plot_axis_velocities
 def helix():
     s = scenarios.get("helix")
     planner, _ = s.run()
-    return s.manipulator, plan.plan_motion(s.manipulator, planner.history[:41])
+    return s.manipulator, plan.plan_motion(s.manipulator, planner.history[:41], motion="stop_and_go")
 
 
 def stop_and_go_stops(target):
@@ -49,7 +49,13 @@ def test_stop_and_go_drives_stop_at_every_step(helix):
 
 
 def test_continuous_drives_do_not_stop(helix):
-    m, p = helix
+    m, stop = helix
+    p = plan.plan_motion(m, (stop.angles, stop.base))  # the same steps, continuous
+    motion = axis_motion(demo.ideal_drive_execution(p), p)
+    assert motion.total_stops <= 1  # at most the axis whose own set-points nearly turn back
+    assert motion.duration == pytest.approx(p.motion_duration, abs=p.stream.period)
+    assert motion.duration < stop.motion_duration / 2
+    # The same from the trajectory sampled every millisecond.
     t = trajectory.plan_trajectory(p, period=0.001)
     times = np.arange(t.positions.shape[0]) * t.period
 
