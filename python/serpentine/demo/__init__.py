@@ -16,7 +16,7 @@ Stages (``serpentine demo`` runs them all; :func:`run_demo` is the same from Pyt
        ``serpentine-can-sim --fd M`` (found in ``$SERPENTINE_CAN_BIN_DIR``, on PATH or in a
        build tree of the checkout, ``build*/[cpp/]cpp/src/can``), on the two ends of one
        ``socketpair(AF_UNIX, SOCK_SEQPACKET)``, ``--log can.log`` writing every frame; in
-       **real time** (the plan's duration, about 62 s for the helix, plus bring-up); it leaves
+       **real time** (the plan's duration, about 20 s for the helix continuously, plus bring-up); it leaves
        ``can.log``, ``history.sqlite``, the programs' output and the drive simulator's report;
    ``ideal-drives``
        **no CAN at all**: every axis follows the trapezoid the plan gives it and ends exactly on
@@ -62,6 +62,7 @@ from .executors import (
     ideal_drive_execution,
     trapezoid_positions,
 )
+from .motion import axis_motion, joint_deviation, toppra_duration
 from .report import DemoResult, imperfections_json, markdown
 from .serpentine_can import CAN_EXECUTABLE, CAN_HARNESS, _serpentine_can_execution, find_executable
 from .world import EncoderFault, Imperfections
@@ -216,6 +217,7 @@ _REPORT_FILES = (
     "position_error.png",
     "joint_angles.png",
     "max_error.png",
+    "velocities.png",
     "summary.md",
     "summary.json",
 )
@@ -256,7 +258,7 @@ def run_demo(
     from ..encoders import EncoderChain, EncoderLogWriter, Sampler, SimulatedTransport
     from ..plan import write_plan
     from ..planner import Planner
-    from ..report_plots import save_report_figures
+    from ..report_plots import plot_axis_velocities, save_report_figures
 
     wall = time.perf_counter()
     timings: dict[str, float] = {}
@@ -311,6 +313,9 @@ def run_demo(
                     failed_files[f"failed {name} attempt: {kept}"] = out / kept
             name = later[0]
     execution.notes[:0] = choice_notes
+    motion = axis_motion(execution, plan)
+    deviation = joint_deviation(execution, m, planner.path)
+    optimum = toppra_duration(plan)
     bar.done()
     timings["execute"] = time.perf_counter() - t0
 
@@ -396,6 +401,16 @@ def run_demo(
         }
         for key, path in save_report_figures(run, out, title=sc.name).items():
             files[f"figure: {names.get(key, key)}"] = path
+        files["figure: drive velocities over time"] = plot_axis_velocities(
+            motion.t,
+            motion.velocity,
+            out / "velocities.png",
+            sections=m.sections,
+            stops=motion.stops,
+            title=f"{sc.name}: drive velocities over time ({execution.executor})",
+            note=f"{motion.duration:.2f} s until every step completed; "
+            f"{motion.total_stops} axis stops mid-path ({motion.axes_stopping} of {m.axes} axes)",
+        )
         bar.update(2)
         timings["figures"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - wall
@@ -414,8 +429,27 @@ def run_demo(
         "plan": {
             "file": plan_path.name,
             "steps": plan.steps - 1,
-            "duration_s": float(plan.duration.sum()),
+            "motion": plan.motion,
+            "duration_s": float(plan.motion_duration),
+            "stop_and_go_s": float(plan.stop_and_go_duration),
             "base_travel_mm": float(plan.base[-1] - plan.base[0]),
+        },
+        "motion": {
+            "plan": plan.motion,
+            "planned_s": float(plan.motion_duration),
+            "stop_and_go_planned_s": float(plan.stop_and_go_duration),
+            "executed_s": float(execution.duration),
+            "toppra_s": optimum,
+            "ratio_to_toppra": None if optimum is None else float(execution.duration / optimum),
+            "max_joint_deviation_mm": deviation,
+            "axis_stops": motion.total_stops,
+            "sample_period_s": motion.period,
+            "rest": "no count of motion over two TPDO periods"
+            if execution.timeline is not None
+            else "under the axis' acceleration limit times the sample period",
+            "axes_stopping": motion.axes_stopping,
+            "peak_cable_velocity_mm_s": float(np.abs(motion.velocity[:, :-1]).max(initial=0.0)),
+            "peak_feed_velocity_mm_s": float(np.abs(motion.velocity[:, -1]).max(initial=0.0)),
         },
         "encoder_period_s": period,
         "simulated_time_s": clock.now_ns() / 1e9,

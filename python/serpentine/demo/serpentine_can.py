@@ -61,6 +61,7 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
     # Their output goes to files, not pipes: nobody reads a pipe while they run.
     sim_log, host_log = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
     host_args = ["--history", str(history), "--rt", "--log", str(log_path)]
+    host_args += ["--motion", "continuous" if plan.motion == "continuous" else "profile"]
     try:
         sim = subprocess.Popen(
             [harness, "--plan", str(plan_path), "--fd", str(sim_end.fileno()), "--report", str(report)],
@@ -77,7 +78,7 @@ def _serpentine_can_execution(plan, plan_path: Path, out: Path, progress) -> Exe
     finally:
         host_end.close()  # the children hold them now: the session ends when either one exits
         sim_end.close()
-    expected = float(plan.duration.sum())
+    expected = float(plan.motion_duration)
     progress.stage("executing (serpentine-can, real time)", max(1, round(expected)))
     limit = 1.5 * expected + 30.0
     try:
