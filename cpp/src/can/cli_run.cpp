@@ -28,7 +28,7 @@ using canopen::FaultClass;
 namespace {
 
 struct Options {
-  std::string command, plan, bus, history, dry_run, motion = "profile";
+  std::string command, plan, bus, history, dry_run, motion;  // motion empty: the plan's
   bool rt = false, approach = false;
   long steps = -1, cycle_us = 1000, sync_ms = 10;
   long heartbeat_ms = 100, sdo_timeout_ms = 100, pdo_timeout_ms = -1, step_margin_ms = 100,
@@ -128,12 +128,14 @@ bool load_drives(const Options& o, ControllerConfig& c) {
   return true;
 }
 
-ControllerConfig controller_config(const Options& o) {
+// `plan`: the run's, whose motion line is the default of --motion (retract moves stop-and-go).
+ControllerConfig controller_config(const Options& o, const Plan* plan = nullptr) {
   ControllerConfig c = controller_timing(
       {o.sync_ms, o.heartbeat_ms, o.sdo_timeout_ms, o.pdo_timeout_ms, o.step_margin_ms, o.tx_deadline_ms});
   c.approach_start = o.approach;
   c.last_step = o.steps > 0 ? static_cast<int>(o.steps - 1) : -1;
-  if (o.command == "run" && o.motion == "continuous") c.motion = canopen::MotionMode::continuous;
+  const bool continuous = o.motion.empty() ? plan && plan->motion == PlanMotion::continuous : o.motion == "continuous";
+  if (o.command == "run" && continuous) c.motion = canopen::MotionMode::continuous;
   return c;
 }
 
@@ -217,7 +219,7 @@ int open_session(const Options& o, const Plan& plan, const std::vector<std::int6
   std::string error;
   if (!o.dry_run.empty()) {
     std::vector<canopen::DriveConfig> drives = simulated_drives(plan, positions);
-    if (controller_config(o).motion == canopen::MotionMode::continuous)  // drives that have CSP
+    if (controller_config(o, &plan).motion == canopen::MotionMode::continuous)  // drives that have CSP
       for (canopen::DriveConfig& d : drives) d.supported_modes |= canopen::operation_mode::csp_supported_bit;
     s.network = std::make_unique<canopen::DriveNetwork>(drives);
     s.bus = std::make_unique<SimulatedBus>(*s.network);
@@ -301,7 +303,7 @@ int command_run(const Options& o) {
   std::string text;
   Plan plan;
   if (!load_plan(o.plan, text, plan)) return exit_code::error;
-  ControllerConfig config = controller_config(o);
+  ControllerConfig config = controller_config(o, &plan);
   if (!load_drives(o, config)) return exit_code::error;
   std::unique_ptr<History> history;
   std::string error;
@@ -425,10 +427,10 @@ void add_run_commands(CLI::App& app, Command& chosen) {
       ->type_name("N")
       ->check(whole_number(1, 100'000'000));
   run->add_option("--motion", o->motion,
-                  "profile (default): stop-and-go, one profile position move per step; continuous: "
-                  "set-points streamed every SYNC in cyclic synchronous position through the steps without "
-                  "stopping (if any drive lacks CSP, 0x6502 bit 7, the whole run is profile position and "
-                  "says so)")
+                  "how the steps are run (default: the plan's motion line): profile: stop-and-go, one "
+                  "profile position move per step; continuous: set-points streamed every SYNC in cyclic "
+                  "synchronous position through the steps without stopping (if any drive lacks CSP, 0x6502 "
+                  "bit 7, the whole run is profile position and says so)")
       ->type_name("MODE")
       ->check(CLI::IsMember({"profile", "continuous"}));
   add_bus_options(*run, *o);

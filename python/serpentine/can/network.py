@@ -36,11 +36,16 @@ from can.interfaces.virtual import VirtualBus
 from .._core import canopen as _co
 from .frames import CanFrame, UnsupportedFrame, from_message, to_message
 
-__all__ = ["DriveConfig", "DriveNetwork", "DriveSimulator", "SimulatedNetwork", "SimulatedClock", "HostBus"]
+__all__ = [
+    "CSP_DRIVE_MODES",
+    "DriveConfig", "DriveNetwork", "DriveSimulator", "SimulatedNetwork", "SimulatedClock", "HostBus"]
 
 DriveConfig = _co.DriveConfig
 DriveNetwork = _co.DriveNetwork
 DriveSimulator = _co.DriveSimulator
+
+#: 0x6502 of a drive with profile position (bit 0) and cyclic synchronous position (bit 7).
+CSP_DRIVE_MODES = 0x81
 
 _channels = itertools.count(1)
 
@@ -129,6 +134,8 @@ class SimulatedNetwork:
         (+ ``offset`` counts: a number or one per axis). ``config``: further DriveConfig fields for
         every drive (``heartbeat_producer_ms=...``, ``position_window=...``)."""
         targets = np.asarray(plan.target[at_step], dtype=np.int64) + np.asarray(offset, dtype=np.int64)
+        if plan.motion == "continuous":  # drives that can run it: profile and cyclic synchronous position
+            config.setdefault("supported_modes", CSP_DRIVE_MODES)
         return cls.for_nodes(plan.node_ids, positions=targets, channel=channel, **config)
 
     @classmethod
@@ -143,10 +150,14 @@ class SimulatedNetwork:
         where = np.zeros(len(nodes), dtype=np.int64) if positions is None else np.asarray(positions, np.int64)
         if where.shape != (len(nodes),):
             raise ValueError(f"positions: expected shape ({len(nodes)},), got {where.shape}")
+        modes = config.pop("supported_modes", None)  # a property, not a constructor argument
         configs = [
             DriveConfig(node_id=n, initial_position=int(p), **config)
             for n, p in zip(nodes, where, strict=True)
         ]
+        if modes is not None:
+            for c in configs:
+                c.supported_modes = modes
         return cls(configs, channel=channel)
 
     # -- access -----------------------------------------------------------------------------------

@@ -238,6 +238,7 @@ class PlanRunner:
     motion : {"profile", "continuous"}, optional
         Overrides the configuration's motion mode: ``"continuous"`` streams a set-point every SYNC
         in cyclic synchronous position (profile position for the whole run if a drive lacks it).
+        Default: the configuration's when one is given, else the plan's ``motion``.
     """
 
     def __init__(
@@ -270,6 +271,8 @@ class PlanRunner:
             self.plan_text = Path(plan).read_bytes().decode("utf-8")
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ValueError(f"period: expected a cycle time > 0 s, got {period!r}")
+        if motion is None and config is None:
+            motion = "continuous" if self.plan.motion == "continuous" else "profile"
         self.config = default_config() if config is None else copy.copy(config)
         if drives is not None:
             self.config.drives = list(drives)

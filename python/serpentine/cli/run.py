@@ -60,6 +60,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--steps", type=whole_number(1, 100_000_000), metavar="N", help="run steps 0..N-1 only")
     p.add_argument(
+        "--motion",
+        choices=("profile", "continuous"),
+        help="how the steps are run (default: the plan's motion line): profile: stop-and-go, one profile "
+        "position move per step; continuous: set-points streamed every SYNC in cyclic synchronous "
+        "position (if a drive lacks it, 0x6502 bit 7, the whole run is profile position and says so)",
+    )
+    p.add_argument(
         "--realtime", action="store_true", help="with --simulate: run on the wall clock, drives in a thread"
     )
     add_timing_options(p)
@@ -205,6 +212,7 @@ def _cmd_run(args) -> int:
                 record_frames=args.log is not None,
                 simulated=args.simulate,
                 drives=drives,
+                motion=args.motion or ("continuous" if plan.motion == "continuous" else "profile"),
             )
         except (PlanFileError, ValueError, scan.HistoryError) as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)

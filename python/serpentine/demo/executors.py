@@ -24,10 +24,6 @@ __all__ = [
     "trapezoid_positions",
 ]
 
-#: 0x6502 of the simulated drives that run a continuous plan: profile position and cyclic
-#: synchronous position.
-CSP_DRIVE_MODES = 0x81
-
 #: Executors in the order ``auto`` tries them.
 EXECUTORS = ("python", "serpentine-can", "ideal-drives")
 
@@ -202,14 +198,7 @@ def _python_can_execution(plan, plan_path: Path, out: Path, progress) -> Executi
 
     history = out / "history.sqlite"
     _remove_history(history)
-    continuous = plan.motion == "continuous"
-    configs = []
-    for node, at in zip(plan.node_ids, plan.target[0], strict=True):
-        config = scan.DriveConfig(node_id=int(node), initial_position=int(at))
-        if continuous:
-            config.supported_modes = CSP_DRIVE_MODES
-        configs.append(config)
-    network = scan.SimulatedNetwork(configs)
+    network = scan.SimulatedNetwork.for_plan(plan)  # with CSP for a continuous plan
     ends: dict[int, float] = {}
     progress.stage("executing (python CAN)", plan.steps)
 
@@ -228,7 +217,6 @@ def _python_can_execution(plan, plan_path: Path, out: Path, progress) -> Executi
             progress=on_progress,
             record_frames=True,
             simulated=True,
-            motion="continuous" if continuous else "profile",
         )
         result = runner.run()
     finally:

@@ -23,9 +23,18 @@
 namespace serpentine::canopen {
 
 // Setup: the streams and their buffers (all the allocation continuous motion needs).
+// A continuous plan brings the stream it was timed with (its times are the controller's only with
+// the same options): the controller takes it, and refuses another SYNC period.
 inline void Controller::make_streams() {
-  StreamOptions options = config_.stream;
-  options.period = static_cast<double>(config_.sync_period_ns) * 1e-9;
+  StreamOptions options = table_.continuous ? table_.stream : config_.stream;
+  const double sync_s = static_cast<double>(config_.sync_period_ns) * 1e-9;
+  if (table_.continuous && std::abs(table_.stream.period - sync_s) > 1e-9)
+    throw std::invalid_argument("plan: its continuous motion was timed for a SYNC period of " +
+                                std::to_string(std::lround(table_.stream.period * 1e3)) +
+                                " ms; the controller runs " +
+                                std::to_string(config_.sync_period_ns / 1'000'000) +
+                                " ms (run it with that SYNC period, or make the plan for this one)");
+  options.period = sync_s;
   start_targets_ = table_.target.row(0).transpose().cast<double>();
   stream_.emplace(table_.limits.max_velocity, table_.limits.max_acceleration, start_targets_, options);
   StreamOptions approach = options;
