@@ -30,6 +30,7 @@ constexpr AddCommands commands[] = {
     add_run_commands,
     add_check_command,
     add_probe_command,
+    add_teleop_command,
 };
 
 constexpr const char* description =

@@ -25,6 +25,7 @@ inline constexpr int ok = 0;
 inline constexpr int error = 1;  ///< an invalid plan, an unusable history, a setup failure
 inline constexpr int usage = 2;
 inline constexpr int bus_unavailable = 3;  ///< the bus cannot be opened (no AF_CAN, no interface, bad fd)
+inline constexpr int input_lost = 5;       ///< teleop: the input device or pipe is gone; the arm halted
 }  // namespace exit_code
 
 /// The exit code of a fault class: 10 + its place in FaultClass (heartbeat missing 10 ... history
@@ -71,6 +72,7 @@ using Command = std::function<int()>;
 using AddCommands = void (*)(CLI::App& app, Command& chosen);
 void add_run_commands(CLI::App& app, Command& chosen);   ///< run, retract (cli_run.cpp)
 void add_check_command(CLI::App& app, Command& chosen);  ///< check (cli_check.cpp)
+void add_teleop_command(CLI::App& app, Command& chosen);  ///< teleop (cli_teleop.cpp)
 
 /// Options that do not fit together, found after parsing: exit 2 like CLI11's own errors.
 struct UsageError : std::runtime_error {

@@ -15,6 +15,7 @@
 #include "serpentine/canopen/object_dictionary.hpp"
 #include "serpentine/canopen/plan_set_points.hpp"
 #include "sha256.hpp"
+#include "teleop_history.hpp"
 #include "timing.hpp"
 
 namespace serpentine::can {
@@ -377,6 +378,14 @@ int command_retract(const Options& o) {
   if (rows.empty()) {
     say("history '%s' is empty: no step was completed, nothing to retract", o.history.c_str());
     return exit_code::ok;
+  }
+  if (history->meta("session") == "teleop") {  // a manual session's: its rows are the steps
+    Plan flown;
+    if (!teleop_rows_plan(plan, rows, flown, error)) {
+      say("history '%s': %s", o.history.c_str(), error.c_str());
+      return exit_code::error;
+    }
+    plan = std::move(flown);
   }
   std::vector<int> recorded;
   for (const HistoryRow& row : rows) recorded.push_back(row.step);

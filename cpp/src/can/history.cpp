@@ -264,11 +264,31 @@ bool History::rows(std::vector<HistoryRow>& out, std::string& error) {
     }
   }
   sqlite3_finalize(s);
+  if (sqlite3_prepare_v2(db_, "SELECT alpha_rad, theta_rad FROM step_joints WHERE step = ? ORDER BY joint",
+                         -1, &s, nullptr) != SQLITE_OK) {
+    error = sqlite3_errmsg(db_);
+    return false;
+  }
+  for (HistoryRow& row : out) {
+    sqlite3_reset(s);
+    sqlite3_bind_int(s, 1, row.step);
+    while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+      row.angles.push_back(sqlite3_column_double(s, 0));
+      row.angles.push_back(sqlite3_column_double(s, 1));
+    }
+    if (rc != SQLITE_DONE) {
+      error = "reading the joints of step " + std::to_string(row.step) + ": " + sqlite3_errmsg(db_);
+      sqlite3_finalize(s);
+      out.clear();
+      return false;
+    }
+  }
+  sqlite3_finalize(s);
   return true;
 }
 
 HistoryRun history_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text) {
-  HistoryRun run{plan_path, plan_text, plan.steps(), plan.manipulator.sections(), {}};
+  HistoryRun run{plan_path, plan_text, plan.steps(), plan.manipulator.sections(), {}, {}};
   for (int a = 0; a < plan.manipulator.axes(); ++a) run.node_ids.push_back(plan.manipulator.node_id[a]);
   return run;
 }
@@ -316,7 +336,7 @@ bool History::begin_run(const HistoryRun& run, bool keep_start, bool dry_run, st
   if (!exec("BEGIN IMMEDIATE", error)) return false;
   std::ostringstream ids;
   for (std::size_t a = 0; a < run.node_ids.size(); ++a) ids << (a ? " " : "") << run.node_ids[a];
-  const std::pair<const char*, std::string> entries[] = {
+  std::vector<std::pair<const char*, std::string>> entries = {
       {"schema", history_schema_name},
       {"schema_version", std::to_string(history_schema_version)},
       {"plan_path", run.plan_path},
@@ -329,6 +349,7 @@ bool History::begin_run(const HistoryRun& run, bool keep_start, bool dry_run, st
       {"created_unix_s", std::to_string(unix_now())},
       {"dry_run", dry_run ? "1" : "0"},
   };
+  if (!run.session.empty()) entries.emplace_back("session", run.session);
   bool ok = exec(keep_start
                      ? "DELETE FROM step_joints WHERE step > 0; DELETE FROM step_axes WHERE step > 0; "
                        "DELETE FROM steps WHERE step > 0; DELETE FROM meta;"

@@ -11,7 +11,9 @@
 //   meta(key TEXT PRIMARY KEY, value TEXT)      -- one row per key:
 //       schema = 'serpentine-history', schema_version = '1', plan_path, plan_sha256 (hex of
 //       the plan file's bytes, computed here: sha256.hpp), plan_text (the whole plan file), plan_steps, axes,
-//       sections, node_ids (space-separated, axis order), created_unix_s, dry_run ('1' when written by
+//       sections, node_ids (space-separated, axis order), created_unix_s, session ('teleop' when
+//       written by serpentine-can teleop: the steps are its history entries, plan_text the
+//       start), dry_run ('1' when written by
 //       --dry-run: simulated steps, which a run or retract on a real bus refuses; '0' or
 //       absent: the arm's own)
 //   steps(step INTEGER PRIMARY KEY,             -- plan step index; 0 = the start
@@ -64,6 +66,7 @@ struct HistoryRow {
   int step = 0;
   double base_mm = 0;
   std::vector<std::int64_t> targets;  ///< per axis
+  std::vector<double> angles;         ///< alpha_1, theta_1, ... of every joint (step_joints)
 };
 
 /// An informational event row.
@@ -79,6 +82,7 @@ struct HistoryRun {
   std::string plan_path, plan_text;
   int plan_steps = 0, sections = 0;
   std::vector<int> node_ids;  ///< per axis
+  std::string session;        ///< meta session: "" a plan's run, "teleop" a manual session's
 };
 
 /// The rows of one step as plain arrays (a Plan's rows, or numpy rows from Python): the axes'

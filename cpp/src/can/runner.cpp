@@ -406,6 +406,7 @@ LoopReport Loop::run() noexcept {
     if (options_.virtual_time && controller_.phase() == ControllerPhase::holding)
       recorder_.wait_for(controller_.completed_step());
     controller_.step_recorded(recorder_.recorded());
+    if (options_.hook) options_.hook->cycle(controller_, now);
     const ControllerStatus status = controller_.tick(now);
     check_start(now, report);
     flush(now, deadline + cycle, report);

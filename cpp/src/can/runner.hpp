@@ -150,11 +150,21 @@ class StartCheck {
   virtual bool accept(const canopen::Controller& controller) noexcept = 0;
 };
 
+/// Called every cycle just before the controller's tick (serpentine-can teleop: the operator's
+/// periods, which extend the controller's motion online). Called from the loop: must not block
+/// or allocate.
+class CycleHook {
+ public:
+  virtual ~CycleHook() = default;
+  virtual void cycle(canopen::Controller& controller, std::int64_t now_ns) noexcept = 0;
+};
+
 struct LoopOptions {
   std::int64_t cycle_ns = 1'000'000;
   bool virtual_time = false;  ///< --dry-run: no sleeping, time advances one cycle per iteration
   FrameLog* log = nullptr;
   StartCheck* start_check = nullptr;
+  CycleHook* hook = nullptr;
 };
 
 struct LoopReport {

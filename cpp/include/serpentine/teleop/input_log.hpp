@@ -10,7 +10,9 @@
 // recorded log replays bit for bit. Parsing allocates: it runs where the input is read, not in
 // the executor.
 
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <istream>
 #include <limits>
@@ -173,6 +175,34 @@ inline std::string input_log_line(const Command& c) {
   if (c.quick_stop) j["quick_stop"] = true;
   if (c.aim) j["aim"] = true;
   return j.dump();
+}
+
+/// The same line, written into `out` (at least `input_log_line_max` bytes) without allocating, for
+/// a recorder in a control loop: numbers in their shortest round-trip form (std::to_chars), so
+/// the line reads back to the same Command bit for bit. Returns the length.
+inline constexpr std::size_t input_log_line_max = 192;
+inline std::size_t format_input_log_line(const Command& c, char* out, std::size_t size) noexcept {
+  if (size < input_log_line_max) return 0;
+  char* p = out;
+  char* const end = out + size;
+  const auto text = [&](const char* s) {
+    const std::size_t n = std::strlen(s);
+    std::memcpy(p, s, n);
+    p += n;
+  };
+  const auto number = [&](const char* key, double v) {
+    text(key);
+    p = std::to_chars(p, end, v).ptr;
+  };
+  number("{\"t\": ", c.t);
+  number(", \"yaw\": ", c.yaw);
+  number(", \"pitch\": ", c.pitch);
+  number(", \"feed\": ", c.feed);
+  text(c.enable ? ", \"enable\": true" : ", \"enable\": false");
+  if (c.quick_stop) text(", \"quick_stop\": true");
+  if (c.aim) text(", \"aim\": true");
+  text("}");
+  return static_cast<std::size_t>(p - out);
 }
 
 }  // namespace serpentine::teleop

@@ -25,20 +25,32 @@ inline double period_start(double t0, long k, double period) noexcept {
   return t0 + static_cast<double>(k) * period;
 }
 
+/// How many periods a log of `log` flies: up to two periods past its last sample (until that
+/// goes stale) and one more. Throws std::invalid_argument past max_replay_periods.
+inline long replay_periods(const std::vector<Command>& log, double period) {
+  if (log.empty()) return 0;
+  const double t0 = log.front().t;
+  const double periods = std::floor((log.back().t - t0) / period * (1.0 + 1e-12) + 1e-9) + 3.0;
+  if (!(periods <= max_replay_periods))
+    throw std::invalid_argument("input log spans " + std::to_string(log.back().t - t0) + " s, more than " +
+                                std::to_string(max_replay_periods) + " periods of " + std::to_string(period) +
+                                " s");
+  return static_cast<long>(periods);
+}
+
+/// A sample at a period's start belongs to that period (within this share of the period).
+constexpr double replay_slack = 1e-9;
+
 /// Flies `log` through `executor`, calling `on_period(const Command&, const PeriodResult&)` after
 /// every period. Throws std::invalid_argument for a log longer than max_replay_periods.
 template <class OnPeriod>
 void replay(Executor& executor, const std::vector<Command>& log, OnPeriod&& on_period) {
   if (log.empty()) return;
   const double period = executor.rates().period, t0 = log.front().t;
-  const double periods = std::floor((log.back().t - t0) / period * (1.0 + 1e-12) + 1e-9) + 3.0;
-  if (!(periods <= max_replay_periods))
-    throw std::invalid_argument("input log spans " + std::to_string(log.back().t - t0) + " s, more than " +
-                                std::to_string(max_replay_periods) + " periods of " + std::to_string(period) +
-                                " s");
-  const double slack = 1e-9 * period;  // a sample recorded at a period start belongs to it
+  const long periods = replay_periods(log, period);
+  const double slack = replay_slack * period;
   std::size_t i = 0;
-  for (long k = 0; k < static_cast<long>(periods); ++k) {
+  for (long k = 0; k < periods; ++k) {
     const double now = period_start(t0, k, period);
     while (i + 1 < log.size() && log[i + 1].t <= now + slack) ++i;
     on_period(log[i], executor.period(log[i], now));
