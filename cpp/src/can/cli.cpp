@@ -125,6 +125,7 @@ std::vector<canopen::DriveConfig> simulated_drives(const Plan& plan,
     canopen::DriveConfig c;
     c.node_id = static_cast<std::uint8_t>(plan.manipulator.node_id[a]);
     c.initial_position = static_cast<std::int32_t>(positions[static_cast<std::size_t>(a)]);
+    c.supported_modes = 0x81;  // profile position and cyclic synchronous position, as servo drives have
     configs.push_back(c);
   }
   return configs;

@@ -52,6 +52,9 @@ class RetractEnvelope final : public StartCheck {
  public:
   RetractEnvelope(const Plan& plan, int last_step, std::int64_t window);
   bool accept(const canopen::Controller& controller) noexcept override;
+  /// Widens axis a's window by by[a] counts (a teleop history: the arm may stand up to the
+  /// stream's look-ahead past its last row).
+  void widen(const std::vector<std::int64_t>& by);
   /// Why accept() refused, in words (empty when it did not).
   const char* refusal() const noexcept { return refusal_; }
   std::int64_t low(int axis) const { return low_[static_cast<std::size_t>(axis)]; }

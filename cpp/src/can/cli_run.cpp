@@ -402,6 +402,7 @@ int command_retract(const Options& o) {
   if (!load_drives(o, config)) return exit_code::error;
   config.approach_start = true;  // to the last recorded step, from the segment it stopped on:
   RetractEnvelope envelope(plan, rows.back().step, std::max(config.start_window, config.target_window));
+  if (history->meta("session") == "teleop") envelope.widen(teleop_reach(history->meta("teleop_reach")));
   history->log_event("retract", rows.back().step, "from step " + std::to_string(rows.back().step));
   Session session;
   if (const int code = open_session(o, legs, rows.back().targets, session); code >= 0) return code;
@@ -522,6 +523,10 @@ RetractEnvelope::RetractEnvelope(const Plan& plan, int last_step, std::int64_t w
     low_.push_back(lo - window);
     high_.push_back(hi + window);
   }
+}
+
+void RetractEnvelope::widen(const std::vector<std::int64_t>& by) {
+  for (std::size_t a = 0; a < by.size() && a < low_.size(); ++a) low_[a] -= by[a], high_[a] += by[a];
 }
 
 bool RetractEnvelope::accept(const Controller& controller) noexcept {

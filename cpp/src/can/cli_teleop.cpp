@@ -205,6 +205,7 @@ int command_teleop(const TeleopOptions& o) {
   if (history) {
     HistoryRun run = history_run(s.start, "teleop " + o.input, s.start_text);
     run.session = "teleop";
+    run.reach = teleop_reach_text(s.start.limits, rates.period, ControllerConfig{}.lookahead);
     if (!history->begin_run(run, s.from_history, !o.dry_run.empty(), error)) {
       say("%s", error.c_str());
       return exit_code::error;
@@ -251,7 +252,7 @@ int command_teleop(const TeleopOptions& o) {
   observer.attach(*controller);
   RetractEnvelope at_start(s.start, 0, std::max(config.start_window, config.target_window));
   TeleopPeriods periods(*executor, *input, waypoints, writer, o.record.empty() ? nullptr : &record,
-                        o.period_ms * 1'000'000);
+                        o.period_ms * 1'000'000, !o.dry_run.empty());
   LoopOptions options;
   options.cycle_ns = o.cycle_us * 1000;
   options.virtual_time = !o.dry_run.empty();

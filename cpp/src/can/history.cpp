@@ -288,7 +288,7 @@ bool History::rows(std::vector<HistoryRow>& out, std::string& error) {
 }
 
 HistoryRun history_run(const Plan& plan, const std::string& plan_path, const std::string& plan_text) {
-  HistoryRun run{plan_path, plan_text, plan.steps(), plan.manipulator.sections(), {}, {}};
+  HistoryRun run{plan_path, plan_text, plan.steps(), plan.manipulator.sections(), {}, {}, {}};
   for (int a = 0; a < plan.manipulator.axes(); ++a) run.node_ids.push_back(plan.manipulator.node_id[a]);
   return run;
 }
@@ -350,6 +350,7 @@ bool History::begin_run(const HistoryRun& run, bool keep_start, bool dry_run, st
       {"dry_run", dry_run ? "1" : "0"},
   };
   if (!run.session.empty()) entries.emplace_back("session", run.session);
+  if (!run.reach.empty()) entries.emplace_back("teleop_reach", run.reach);
   bool ok = exec(keep_start
                      ? "DELETE FROM step_joints WHERE step > 0; DELETE FROM step_axes WHERE step > 0; "
                        "DELETE FROM steps WHERE step > 0; DELETE FROM meta;"

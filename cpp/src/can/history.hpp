@@ -13,7 +13,7 @@
 //       the plan file's bytes, computed here: sha256.hpp), plan_text (the whole plan file), plan_steps, axes,
 //       sections, node_ids (space-separated, axis order), created_unix_s, session ('teleop' when
 //       written by serpentine-can teleop: the steps are its history entries, plan_text the
-//       start), dry_run ('1' when written by
+//       start; teleop_reach: per axis, how far past the last row the arm may stand), dry_run ('1' when written by
 //       --dry-run: simulated steps, which a run or retract on a real bus refuses; '0' or
 //       absent: the arm's own)
 //   steps(step INTEGER PRIMARY KEY,             -- plan step index; 0 = the start
@@ -83,6 +83,7 @@ struct HistoryRun {
   int plan_steps = 0, sections = 0;
   std::vector<int> node_ids;  ///< per axis
   std::string session;        ///< meta session: "" a plan's run, "teleop" a manual session's
+  std::string reach;          ///< meta teleop_reach: per axis, counts the arm may be past the last row
 };
 
 /// The rows of one step as plain arrays (a Plan's rows, or numpy rows from Python): the axes'

@@ -4,7 +4,9 @@
 #include <time.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "serpentine/plan_writer.hpp"
 
@@ -45,6 +47,22 @@ bool teleop_rows_plan(const Plan& start, const std::vector<HistoryRow>& rows, Pl
   const PlanError e = set_arrangements(out, angles, base);
   if (!e.ok()) error = "the teleop rows: " + e.what();
   return e.ok();
+}
+
+std::string teleop_reach_text(const DriveLimits& limits, double period_s, int lookahead) {
+  std::string text;
+  for (Eigen::Index a = 0; a < limits.max_velocity.size(); ++a) {
+    const double reach = std::ceil(static_cast<double>(limits.max_velocity[a]) * period_s) * (lookahead + 1);
+    text += (a ? " " : "") + std::to_string(static_cast<std::int64_t>(reach));
+  }
+  return text;
+}
+
+std::vector<std::int64_t> teleop_reach(const std::string& text) {
+  std::vector<std::int64_t> out;
+  std::istringstream in(text);
+  for (std::int64_t v; in >> v;) out.push_back(v < 0 ? 0 : v);
+  return in.eof() ? out : std::vector<std::int64_t>{};
 }
 
 // ---------------------------------------------------------------------------------------------

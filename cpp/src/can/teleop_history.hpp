@@ -37,6 +37,12 @@ bool start_plan(const Manipulator& arm, const Angles& angles, double base, Plan&
 /// step per row (the rows' arrangements, synchronised). False with `error`.
 bool teleop_rows_plan(const Plan& start, const std::vector<HistoryRow>& rows, Plan& out, std::string& error);
 
+/// How far (counts per axis) the arm may stand past the last durable row: the stream runs up to
+/// `lookahead` waypoints past it, each at most one period of the axis' maximum velocity away.
+/// As text for the meta teleop_reach, and back (empty on a malformed value: no widening).
+std::string teleop_reach_text(const DriveLimits& limits, double period_s, int lookahead);
+std::vector<std::int64_t> teleop_reach(const std::string& text);
+
 /// Waypoint k of a session: the planner history entry it reaches and its arrangement.
 class TeleopWaypoints {
  public:

@@ -6,16 +6,21 @@ using canopen::Controller;
 using teleop::Event;
 
 TeleopPeriods::TeleopPeriods(teleop::Executor& executor, TeleopInput& input, TeleopWaypoints& waypoints,
-                             TeleopHistoryWriter& writer, TeleopRecord* record, std::int64_t period_ns)
+                             TeleopHistoryWriter& writer, TeleopRecord* record, std::int64_t period_ns,
+                             bool virtual_time)
     : executor_(executor),
       input_(input),
       waypoints_(waypoints),
       writer_(writer),
       record_(record),
       period_ns_(period_ns),
+      virtual_time_(virtual_time),
       scratch_(Eigen::VectorXd::Zero(executor.targets().size())) {}
 
 void TeleopPeriods::cycle(Controller& controller, std::int64_t now_ns) noexcept {
+  // A dry run has no real time to keep: every passed waypoint is made durable before time goes on
+  // (as the plan loop waits in `holding`), so simulated time never outruns the history.
+  if (virtual_time_) writer_.wait_for(controller.completed_step());
   if (end_ != End::none || !controller.streaming()) return;
   if (pending_) push(controller);       // the stream was full: the waypoint goes when there is room
   if (next_ns_ < 0) next_ns_ = now_ns;  // the first period starts when the drives stream

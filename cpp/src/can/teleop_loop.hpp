@@ -31,7 +31,7 @@ class TeleopPeriods final : public CycleHook {
   enum class End { none, log_ended, input_lost, quick_stop, step_limit };
 
   TeleopPeriods(teleop::Executor& executor, TeleopInput& input, TeleopWaypoints& waypoints,
-                TeleopHistoryWriter& writer, TeleopRecord* record, std::int64_t period_ns);
+                TeleopHistoryWriter& writer, TeleopRecord* record, std::int64_t period_ns, bool virtual_time);
   void cycle(canopen::Controller& controller, std::int64_t now_ns) noexcept override;
 
   End end() const noexcept { return end_; }
@@ -52,7 +52,7 @@ class TeleopPeriods final : public CycleHook {
   TeleopRecord* record_;
   std::int64_t period_ns_, next_ns_ = -1;
   long k_ = 0, moves_ = 0, refused_ = 0, late_ = 0;
-  bool halted_ = false, pending_ = false;
+  bool virtual_time_, halted_ = false, pending_ = false;
   End end_ = End::none;
   Eigen::VectorXd scratch_;
 };
