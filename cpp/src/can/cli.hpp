@@ -73,8 +73,8 @@ using Command = std::function<int()>;
 /// what must fit together (throwing UsageError) and sets `chosen`. One per file of commands,
 /// listed once in cli.cpp.
 using AddCommands = void (*)(CLI::App& app, Command& chosen);
-void add_run_commands(CLI::App& app, Command& chosen);   ///< run, retract (cli_run.cpp)
-void add_check_command(CLI::App& app, Command& chosen);  ///< check (cli_check.cpp)
+void add_run_commands(CLI::App& app, Command& chosen);    ///< run, retract (cli_run.cpp)
+void add_check_command(CLI::App& app, Command& chosen);   ///< check (cli_check.cpp)
 void add_teleop_command(CLI::App& app, Command& chosen);  ///< teleop (cli_teleop.cpp)
 
 /// Options that do not fit together, found after parsing: exit 2 like CLI11's own errors.

@@ -13,9 +13,9 @@
 //       the plan file's bytes, computed here: sha256.hpp), plan_text (the whole plan file), plan_steps, axes,
 //       sections, node_ids (space-separated, axis order), created_unix_s, session ('teleop' when
 //       written by serpentine-can teleop: the steps are its history entries, plan_text the
-//       start; teleop_reach: per axis, how far past the last row the arm may stand), dry_run ('1' when written by
-//       --dry-run: simulated steps, which a run or retract on a real bus refuses; '0' or
-//       absent: the arm's own)
+//       start; teleop_reach: per axis, how far past the last row the arm may stand),
+//       dry_run ('1' when written by --dry-run: simulated steps, which a run or retract on a
+//       real bus refuses; '0' or absent: the arm's own)
 //   steps(step INTEGER PRIMARY KEY,             -- plan step index; 0 = the start
 //         time_unix_s REAL,                     -- when every axis had reported target reached
 //         elapsed_s REAL,                       -- since the run began (monotonic clock)
