@@ -103,7 +103,7 @@ void TeleopInput::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-TeleopInput::State TeleopInput::sample(long k, double& now, Command& out) noexcept {
+TeleopInput::State TeleopInput::sample(long k, std::int64_t now_ns, double& now, Command& out) noexcept {
   if (!live()) {
     now = teleop::period_start(log_t0_, k, period_s_);
     if (k >= log_periods_) return State::ended;
@@ -111,8 +111,8 @@ TeleopInput::State TeleopInput::sample(long k, double& now, Command& out) noexce
     out = log_[next_];
     return State::fresh;
   }
-  now = static_cast<double>(k) * period_s_;
-  if (mutex_.try_lock()) {  // the reader holds it for a copy: never wait for it
+  now = (now_ns - t0_ns_) * 1e-9;  // the clock the reader stamps its samples with
+  if (mutex_.try_lock()) {         // the reader holds it for a copy: never wait for it
     if (has_sample_) latest_ = shared_, has_latest_ = true;
     mutex_.unlock();
   }

@@ -55,10 +55,10 @@ class TeleopInput {
 
   /// The command of period k (0, 1, ...) and the period's start `now` on the commands' clock (a
   /// log's own, t0 + k * period exactly as teleop/replay.hpp computes it; for a live source the
-  /// session's, k * period): fresh (or stale: its t says), none_yet (no sample arrived yet),
-  /// ended (past a log's last period: the session is over), gone (a live source closed or
+  /// session's, `now_ns` (CLOCK_MONOTONIC) since start()): fresh (or stale: its t says), none_yet (no sample
+  /// arrived yet), ended (past a log's last period: the session is over), gone (a live source closed or
   /// unplugged: `why()`). Never blocks or allocates.
-  State sample(long k, double& now, teleop::Command& out) noexcept;
+  State sample(long k, std::int64_t now_ns, double& now, teleop::Command& out) noexcept;
   /// Why the source is gone (valid after sample() returned gone).
   const char* why() const noexcept { return why_; }
   /// A log file's samples (empty for live sources).

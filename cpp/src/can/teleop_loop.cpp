@@ -36,7 +36,7 @@ void TeleopPeriods::period(Controller& controller, std::int64_t now_ns) noexcept
   if (pending_) return;  // the executor waits for the stream (it is a period ahead at most)
   double now = 0;
   teleop::Command c;
-  const TeleopInput::State state = input_.sample(k_, now, c);
+  const TeleopInput::State state = input_.sample(k_, now_ns, now, c);
   ++k_;
   const int entry = executor_.planner().history_size() - 1;
   switch (state) {

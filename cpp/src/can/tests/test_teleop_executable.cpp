@@ -15,11 +15,15 @@
 #include <thread>
 
 #include "cli.hpp"
+#include "heap_counter.hpp"
 #include "history.hpp"
+#include "serpentine/canopen/plan_set_points.hpp"
 #include "serpentine/teleop/input_log.hpp"
 #include "serpentine/teleop/replay.hpp"
 #include "teleop_history.hpp"
 #include "teleop_input.hpp"
+#include "teleop_loop.hpp"
+#include "timing.hpp"
 
 using namespace serpentine;
 using namespace serpentine::can;
@@ -41,7 +45,7 @@ TeleopInput::State wait_state(TeleopInput& input, TeleopInput::State unlike, tel
   double now = 0;
   TeleopInput::State s = unlike;
   for (int i = 0; i < 400 && s == unlike; ++i) {
-    s = input.sample(0, now, c);
+    s = input.sample(0, monotonic_ns(), now, c);
     if (s == unlike) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return s;
@@ -68,13 +72,13 @@ TEST(TeleopInput, ALogIsFlownOnTheReplayClockPeriodForPeriod) {
     while (i + 1 < log.size() && log[i + 1].t <= expected_now + teleop::replay_slack * 0.05) ++i;
     double now = 0;
     teleop::Command c;
-    ASSERT_EQ(input->sample(k, now, c), TeleopInput::State::fresh) << k;
+    ASSERT_EQ(input->sample(k, 0, now, c), TeleopInput::State::fresh) << k;
     EXPECT_EQ(now, expected_now);
     EXPECT_EQ(c.t, log[i].t) << k;
   }
   double now = 0;
   teleop::Command c;
-  EXPECT_EQ(input->sample(periods, now, c), TeleopInput::State::ended);
+  EXPECT_EQ(input->sample(periods, 0, now, c), TeleopInput::State::ended);
   // A bad log is refused with its line and key.
   write_text(path, "{\"t\": 0, \"yaw\": 2, \"pitch\": 0, \"feed\": 0, \"enable\": true}\n");
   EXPECT_FALSE(TeleopInput::open(path, nullptr, 0.05, error));
@@ -127,15 +131,19 @@ TEST(TeleopInput, AGamepadThroughTheJoystickApiAndItsUnplugging) {
   ASSERT_EQ(::write(writer, bytes, sizeof bytes), 16);
   teleop::Command c;
   double now = 0;
-  for (int i = 0; i < 400 && !(input->sample(0, now, c) == TeleopInput::State::fresh && c.enable); ++i)
+  for (int i = 0;
+       i < 400 && !(input->sample(0, monotonic_ns(), now, c) == TeleopInput::State::fresh && c.enable); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   EXPECT_TRUE(c.enable);
   EXPECT_EQ(c.feed, -1.0);
   const double t_first = c.t;
   std::this_thread::sleep_for(std::chrono::milliseconds(60));  // a held stick sends nothing ...
-  input->sample(0, now, c);
-  EXPECT_GT(c.t, t_first + 0.03);  // ... and stays fresh while the device is there
-  ::close(writer);                 // unplugged
+  input->sample(0, monotonic_ns(), now, c);
+  EXPECT_GT(c.t, t_first + 0.03);
+  EXPECT_LE(
+      now - c.t,
+      0.05);  // on the clock the periods run on: fresh  // ... and stays fresh while the device is there
+  ::close(writer);  // unplugged
   ASSERT_EQ(wait_state(*input, TeleopInput::State::fresh, c), TeleopInput::State::gone);
   input->stop();
   std::remove(path.c_str());
@@ -249,4 +257,79 @@ TEST(TeleopHistory, RowsFollowThePlannerHistoryAndRetractFliesThemBack) {
   rows[1].angles.pop_back();
   EXPECT_FALSE(teleop_rows_plan(start, rows, flown, error));
   EXPECT_NE(error.find("row for step 1"), std::string::npos) << error;
+}
+
+namespace {
+
+// A session of `log` on in-process simulated drives in simulated time, as serpentine-can teleop
+// --dry-run runs it (no history: the writer only prints). Returns the loop's report; the
+// allocations the loop made (every thread's) in `allocations`.
+struct DrySession {
+  LoopReport report;
+  std::uint64_t allocations = 0;
+  long moves = 0;
+  TeleopPeriods::End end = TeleopPeriods::End::none;
+  int top = -1;
+};
+
+DrySession fly_dry(const std::string& log_text) {
+  const std::string path = temp_path("dry.jsonl");
+  write_text(path, log_text);
+  const Manipulator m = Manipulator::prototype();
+  Planner planner(m);
+  Plan start;
+  std::string error;
+  EXPECT_TRUE(start_plan(m, planner.angles(), planner.base(), start, error)) << error;
+  teleop::Executor executor(planner, start.limits, teleop::Rates{}, 4096);
+  auto input = TeleopInput::open(path, nullptr, 0.05, error);
+  EXPECT_TRUE(input) << error;
+  TeleopWaypoints waypoints(m, 4097);
+  waypoints.set(0, executor.planner(), executor.targets());
+  TeleopHistoryWriter writer(nullptr, waypoints, -1, 0);
+  LoopObserver observer(writer, 4097);
+  canopen::ControllerConfig config = controller_timing({});
+  config.motion = canopen::MotionMode::continuous;
+  config.online = true;
+  canopen::Controller controller(canopen::set_point_table(start), config, &observer);
+  observer.attach(controller);
+  std::vector<std::int64_t> at(static_cast<std::size_t>(m.axes()));
+  for (int a = 0; a < m.axes(); ++a) at[static_cast<std::size_t>(a)] = start.target(0, a);
+  canopen::DriveNetwork network(simulated_drives(start, at));
+  SimulatedBus bus(network);
+  TeleopPeriods periods(executor, *input, waypoints, writer, nullptr, 50'000'000, true);
+  LoopOptions options;
+  options.virtual_time = true;
+  options.hook = &periods;
+  writer.start();
+  Loop loop(controller, bus, writer, options);
+  DrySession out;
+  const std::uint64_t before = serpentine::test::heap_allocations.load();
+  out.report = loop.run();
+  out.allocations = serpentine::test::heap_allocations.load() - before;
+  writer.finish();
+  out.moves = periods.moves();
+  out.end = periods.end();
+  out.top = writer.top();
+  return out;
+}
+
+std::string steady_log(int samples, double pitch) {
+  std::string text;
+  for (int k = 0; k < samples; ++k)
+    text += "{\"t\": " + std::to_string(k * 0.05) + ", \"yaw\": 0, \"pitch\": " + std::to_string(pitch) +
+            ", \"feed\": 1, \"enable\": true}\n";
+  return text;
+}
+
+}  // namespace
+
+TEST(TeleopLoop, AnInputLogFliesOnTheOnlineControllerAndTheLoopAllocatesNothing) {
+  // Events are formatted by the writer's thread (off the loop, but counted here too): a log
+  // without any (held enable, no refusal) shows the loop itself allocates nothing.
+  const DrySession s = fly_dry(steady_log(30, 0.3));
+  EXPECT_EQ(s.report.status, canopen::ControllerStatus::completed);
+  EXPECT_EQ(s.end, TeleopPeriods::End::log_ended);
+  EXPECT_EQ(s.moves, 30 + 2);  // the last sample acts until it goes stale, two periods later
+  EXPECT_EQ(s.top, s.moves);   // finish: the arm comes to rest on the last waypoint
+  EXPECT_EQ(s.allocations, 0u);
 }
