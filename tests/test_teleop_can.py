@@ -17,6 +17,7 @@ import signal
 import socket
 import sqlite3
 import subprocess
+import threading
 import time
 
 import pytest
@@ -79,7 +80,8 @@ def fly(start_plan, tmp_path, log_text, *args, history=None, input_path=None, on
     a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
     report = tmp_path / "report.json"
     sim = subprocess.Popen(
-        [SIM, "--plan", str(start_plan), "--fd", str(b.fileno()), "--report", str(report), "--linger-ms", "300"],
+        [SIM, "--plan", str(start_plan), "--fd", str(b.fileno()), "--report", str(report)]
+        + ["--linger-ms", "300"],
         pass_fds=[b.fileno()],
     )
     b.close()
@@ -207,8 +209,6 @@ def test_stale_input_halts_and_a_closed_pipe_ends_the_session(start_plan, tmp_pa
                 out.flush()
                 time.sleep(0.05)
         # closed: the input is gone
-
-    import threading
 
     t = threading.Thread(target=writer)
     t.start()
