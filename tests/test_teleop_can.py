@@ -291,3 +291,22 @@ def test_the_same_log_gives_the_same_steps_and_frames_and_its_record_replays(tmp
     assert frames_a == frames_b and steps_a == steps_b
     frames_c, steps_c = dry(tmp_path / "a.jsonl", "c")  # the record flies to the same steps
     assert steps_c == steps_a and frames_c == frames_a
+
+
+def test_the_quick_stop_button_quick_stops_and_ends_the_session(tmp_path):
+    samples = [(k * 0.05, 0, 0, 1, True) for k in range(20)]
+    log = tmp_path / "input.jsonl"
+    log.write_text(
+        log_lines(samples)
+        + json.dumps({"t": 1.0, "yaw": 0, "pitch": 0, "feed": 1, "enable": True, "quick_stop": True})
+        + "\n"
+    )
+    history = tmp_path / "h.sqlite"
+    r = subprocess.run(
+        [CAN, "teleop", "--input", str(log), "--dry-run", str(tmp_path / "f.log"), "--history", str(history)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 143, r.stderr
+    assert "quick stop on every axis; 19 of 19 axes confirmed standing still" in r.stderr
+    assert "teleop_quick_stop" in [e[0] for e in events(history)]
