@@ -1,6 +1,8 @@
 // The follow-the-leader planner. Steps return a StepResult; the Python layer turns refusals
 // into PlanningError and builds arrangements.
 
+#include "bind_planner.hpp"
+
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
@@ -27,10 +29,12 @@ Array& read_only(Array& a) {
   return a;
 }
 
+}  // namespace
+
 /// Current angles (N, 2), base, joints (N+1, 3) and section deviation (N,) of the planner, the
 /// arrays read-only: what Python's Arrangement holds, made in one call (a single step's cost
 /// through Python is mostly such calls).
-py::tuple current(const Planner& p) {
+py::tuple planner_current(const Planner& p) {
   const int n = p.model().sections();
   Array angles = new_array({n, 2}), joints = new_array({n + 1, 3}), deviation = new_array({n});
   Eigen::Map<Angles>(angles.mutable_data(), n, 2) = p.angles();
@@ -38,8 +42,6 @@ py::tuple current(const Planner& p) {
   Eigen::Map<Eigen::RowVectorXd>(deviation.mutable_data(), n) = p.history_deviation(p.history_size() - 1);
   return py::make_tuple(read_only(angles), p.base(), read_only(joints), read_only(deviation));
 }
-
-}  // namespace
 
 void bind_planner(py::module_& m) {
   py::enum_<Status>(m, "Status", "Outcome of a planner step.")
@@ -151,7 +153,8 @@ void bind_planner(py::module_& m) {
           },
           py::arg("targets"), py::arg("step"),
           "Steps follow(targets, step) takes from the tip now (a float).")
-      .def("current", &current, "(angles (N, 2), base mm, joints (N+1, 3), deviation (N,)) now, read-only.")
+      .def("current", &planner_current,
+           "(angles (N, 2), base mm, joints (N+1, 3), deviation (N,)) now, read-only.")
       .def(
           "history_arrays",
           [](const Planner& p, int start, int stop) {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "arrays.hpp"
+#include "bind_planner.hpp"
 #include "serpentine/teleop/gamepad.hpp"
 #include "serpentine/teleop/input_log.hpp"
 #include "serpentine/teleop/replay.hpp"
@@ -34,15 +35,6 @@ DriveLimits limits_of(const Manipulator& m, const py::dict& d) {
   const std::string error = serpentine::validation_error(m, l);
   if (!error.empty()) throw py::value_error("drive limits: " + error);
   return l;
-}
-
-py::tuple arrangement(const Planner& p) {
-  const int n = p.model().sections();
-  Array angles = new_array({n, 2}), joints = new_array({n + 1, 3}), deviation = new_array({n});
-  Eigen::Map<Angles>(angles.mutable_data(), n, 2) = p.angles();
-  Eigen::Map<Points>(joints.mutable_data(), n + 1, 3) = p.joints();
-  Eigen::Map<Eigen::RowVectorXd>(deviation.mutable_data(), n) = p.history_deviation(p.history_size() - 1);
-  return py::make_tuple(angles, p.base(), joints, deviation);
 }
 
 }  // namespace
@@ -72,6 +64,7 @@ void bind_teleop(py::module_& m) {
       .def_readwrite("enable", &Command::enable)
       .def_readwrite("quick_stop", &Command::quick_stop)
       .def_readwrite("aim", &Command::aim)
+      .def("__copy__", [](const Command& c) { return c; })
       .def("__repr__", [](const Command& c) { return "Command(" + input_log_line(c) + ")"; });
 
   m.def("input_log_line", &input_log_line, py::arg("command"), "One input-log line (no newline).");
@@ -181,7 +174,7 @@ void bind_teleop(py::module_& m) {
       .def_property_readonly("session_start", &Executor::session_start)
       .def_property_readonly("ended", &Executor::ended)
       .def(
-          "current", [](const Executor& e) { return arrangement(e.planner()); },
+          "current", [](const Executor& e) { return planner_current(e.planner()); },
           "(angles, base, joints, deviation) of the arrangement now.")
       .def(
           "replay",

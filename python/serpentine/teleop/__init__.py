@@ -11,6 +11,7 @@ flies one on simulated drives.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -172,18 +173,7 @@ class _Flight:
         if self.times[0] is None:
             self.times[0] = result.time
         if command is not None:
-            c = command
-            self.samples.append(
-                _core.Command(
-                    t=c.t,
-                    yaw=c.yaw,
-                    pitch=c.pitch,
-                    feed=c.feed,
-                    enable=c.enable,
-                    quick_stop=c.quick_stop,
-                    aim=c.aim,
-                )
-            )
+            self.samples.append(copy.copy(command))  # the source may reuse its object
         if result.waypoint:
             self.arrangements.append(Arrangement(*self.executor.current()))
             self.times.append(result.time + self.rates.period_s)
