@@ -266,6 +266,7 @@ namespace {
 // allocations the loop made (every thread's) in `allocations`.
 struct DrySession {
   LoopReport report;
+  std::vector<std::int32_t> feed;  ///< the feed drive's actual position at every SYNC (10 ms)
   std::uint64_t allocations = 0;
   long moves = 0;
   TeleopPeriods::End end = TeleopPeriods::End::none;
@@ -297,9 +298,24 @@ DrySession fly_dry(const std::string& log_text) {
   canopen::DriveNetwork network(simulated_drives(start, at));
   SimulatedBus bus(network);
   TeleopPeriods periods(executor, *input, waypoints, writer, nullptr, 50'000'000, true);
+  // The periods, and the feed drive's position every 10 ms of simulated time (sized before).
+  struct Watch final : CycleHook {
+    TeleopPeriods& periods;
+    canopen::DriveNetwork& network;
+    std::vector<std::int32_t> feed;
+    std::int64_t next = 0;
+    Watch(TeleopPeriods& p, canopen::DriveNetwork& n) : periods(p), network(n) { feed.reserve(1 << 16); }
+    void cycle(canopen::Controller& c, std::int64_t now) noexcept override {
+      periods.cycle(c, now);
+      if (now >= next && feed.size() < feed.capacity()) {
+        feed.push_back(network[network.size() - 1].position_actual());
+        next += 10'000'000;
+      }
+    }
+  } watch(periods, network);
   LoopOptions options;
   options.virtual_time = true;
-  options.hook = &periods;
+  options.hook = &watch;
   writer.start();
   Loop loop(controller, bus, writer, options);
   DrySession out;
@@ -310,6 +326,7 @@ DrySession fly_dry(const std::string& log_text) {
   out.moves = periods.moves();
   out.end = periods.end();
   out.top = writer.top();
+  out.feed = watch.feed;
   return out;
 }
 
@@ -332,4 +349,20 @@ TEST(TeleopLoop, AnInputLogFliesOnTheOnlineControllerAndTheLoopAllocatesNothing)
   EXPECT_EQ(s.moves, 30 + 2);  // the last sample acts until it goes stale, two periods later
   EXPECT_EQ(s.top, s.moves);   // finish: the arm comes to rest on the last waypoint
   EXPECT_EQ(s.allocations, 0u);
+}
+
+TEST(TeleopLoop, AtAConstantStickTheFeedNeverStopsBetweenPeriods) {
+  // Full feed, straight: 20 mm/s of tip travel = 20000 counts/s of the feed drive (1000 /mm).
+  const DrySession s = fly_dry(steady_log(60, 0.0));
+  ASSERT_EQ(s.report.status, canopen::ControllerStatus::completed);
+  std::size_t first = 0;  // the first SYNC at which the feed moves
+  while (first + 1 < s.feed.size() && s.feed[first + 1] == s.feed[first]) ++first;
+  ASSERT_LT(first + 150, s.feed.size());
+  double slowest = 1e9, fastest = 0;
+  for (std::size_t i = first + 50; i < first + 250 && i + 1 < s.feed.size(); ++i) {  // 0.5 .. 2.5 s in
+    const double v = (s.feed[i + 1] - s.feed[i]) / 0.01;
+    slowest = std::min(slowest, v), fastest = std::max(fastest, v);
+  }
+  EXPECT_GT(slowest, 0.5 * 20000) << "the feed slowed between periods";
+  EXPECT_LT(fastest, 1.2 * 20000);
 }
