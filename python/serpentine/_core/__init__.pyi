@@ -345,6 +345,8 @@ class Command:
     aim: bool
     enable: bool
     quick_stop: bool
+    def __copy__(self) -> Command:
+        ...
     def __init__(self, *, t: typing.SupportsFloat | typing.SupportsIndex = 0.0, yaw: typing.SupportsFloat | typing.SupportsIndex = 0.0, pitch: typing.SupportsFloat | typing.SupportsIndex = 0.0, feed: typing.SupportsFloat | typing.SupportsIndex = 0.0, enable: bool = False, quick_stop: bool = False, aim: bool = False) -> None:
         ...
     def __repr__(self) -> str:
