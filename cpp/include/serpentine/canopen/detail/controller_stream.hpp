@@ -107,7 +107,7 @@ inline void Controller::feed_rows() noexcept {
 // One SYNC period: the next set-point of every axis, and the waypoints it passed.
 inline void Controller::stream_period(std::int64_t now_ns) noexcept {
   if (!active_) return;
-  if (!braking_) feed_rows();
+  if (!braking_ && phase_ == ControllerPhase::streaming) feed_rows();
   active_->next(stream_position_, stream_velocity_);
   for (int a = 0; a < axes_count_; ++a) {
     AxisState& x = axes_[a];
@@ -117,7 +117,7 @@ inline void Controller::stream_period(std::int64_t now_ns) noexcept {
     x.sent[slot] = static_cast<std::int32_t>(target);
     x.sent_sync[slot] = syncs_enqueued_ + 1;
   }
-  if (braking_) return;
+  if (braking_ || phase_ != ControllerPhase::streaming) return;
   const std::int64_t passed = stream_pushed_ - active_->pending();
   while (stream_passed_ < passed) {
     ++stream_passed_;
@@ -140,8 +140,8 @@ inline void Controller::check_following(int a, std::int64_t now_ns) noexcept {
   Fault f = axis_fault(FaultClass::following_error, a);
   f.value = x.position;
   f.expected = x.sent[slot];
+  f.index = object::position_actual;  // the controller's own check (controller_fault.hpp)
   f.extra = static_cast<std::uint32_t>(config_.following_error_window);
-  f.detail = "|0x6064 - set-point| beyond following_error_window (the controller's own check)";
   fail(f, now_ns);
 }
 
@@ -193,7 +193,7 @@ inline void Controller::confirm_passes(std::int64_t now_ns) noexcept {
         f.value = x.position;
         f.expected = x.target;
         f.elapsed_ns = now_ns - p.time_ns;
-        f.detail = "not within target_window of the waypoint the stream stopped on";
+        f.detail = "not within target_window of the waypoint";
         fail(f, now_ns);
         return;
       }
