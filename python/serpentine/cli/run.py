@@ -7,8 +7,8 @@ adapter (``socketcan:can0``, ``pcan:PCAN_USBBUS1``, ``slcan:/dev/ttyACM0``, ...)
 controller is the serpentine-can executable's; so are the options, the history file and the
 exit codes (0 done, 10 + the fault class after a fault, 130 / 143 after SIGINT / SIGTERM).
 
-A progress bar goes to stderr (plain text; one line per tenth of the run when stderr is not a
-terminal), the summary to stdout: steps, duration, frames sent and received, the largest
+A progress bar goes to stderr (tqdm on a terminal; one plain line per tenth of the run when
+stderr is not one), the summary to stdout: steps, duration, frames sent and received, the largest
 following error, and the fault in words.
 """
 
@@ -20,10 +20,9 @@ import sys
 import time
 
 from ..view import add_view_option, hold, open_beside
+from .types import EXIT_BUS_UNAVAILABLE, EXIT_INVALID_INPUT, EXIT_USAGE, add_timing_options, whole_number
 
 __all__ = ["add_parser", "ProgressBar"]
-
-_EXIT_SETUP = 1
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -49,7 +48,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="python-can bus, e.g. socketcan:can0, pcan:PCAN_USBBUS1, slcan:/dev/ttyACM0 "
         "(with --simulate: virtual:NAME names the virtual channel)",
     )
-    p.add_argument("--bitrate", type=_whole(1000, 1_000_000), help="bit rate for adapters that set it, bit/s")
+    p.add_argument(
+        "--bitrate", type=whole_number(1000, 1_000_000), help="bit rate for adapters that set it, bit/s"
+    )
     p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per completed step")
     p.add_argument(
         "--log", metavar="FILE", help="write every frame sent and received (candump -l; .asc: Vector ASC)"
@@ -57,39 +58,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--approach", action="store_true", help="move to the plan's start first instead of requiring it"
     )
-    p.add_argument("--steps", type=_whole(1, 100_000_000), metavar="N", help="run steps 0..N-1 only")
-    p.add_argument(
-        "--sync-ms", type=_whole(1, 1000), default=10, metavar="MS", help="SYNC period (default 10)"
-    )
-    p.add_argument(
-        "--cycle-us", type=_whole(100, 100_000), default=1000, metavar="US", help="loop period (default 1000)"
-    )
+    p.add_argument("--steps", type=whole_number(1, 100_000_000), metavar="N", help="run steps 0..N-1 only")
     p.add_argument(
         "--realtime", action="store_true", help="with --simulate: run on the wall clock, drives in a thread"
     )
-    p.add_argument(
-        "--sdo-timeout-ms", type=_whole(1, 60_000), default=100, metavar="MS", help="SDO answer (default 100)"
-    )
-    p.add_argument(
-        "--pdo-timeout-ms",
-        type=_whole(2, 60_000),
-        metavar="MS",
-        help="TPDO silence and set-point acknowledge (default 100 or 10 SYNC periods)",
-    )
-    p.add_argument(
-        "--step-margin-ms",
-        type=_whole(0, 600_000),
-        default=100,
-        metavar="MS",
-        help="step deadline beyond duration + tolerance + 10%% (default 100)",
-    )
-    p.add_argument(
-        "--heartbeat-ms",
-        type=_whole(10, 10_000),
-        default=100,
-        metavar="MS",
-        help="heartbeat period of the host and of every drive (default 100)",
-    )
+    add_timing_options(p)
     p.add_argument(
         "--eds",
         action="append",
@@ -104,61 +77,43 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _whole(lo: int, hi: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"expected {lo} .. {hi}, got {value}")
-        return value
-
-    return parse
-
-
 class ProgressBar:
-    """A plain-text progress bar for a run: redrawn in place on a terminal, else one line per
-    tenth of the run (and at the end), so that logs stay readable."""
+    """The progress of a run on stderr: a tqdm bar on a terminal; elsewhere (a pipe, a log file)
+    one plain line per tenth of the run, a fault at once, and the end, with no escape codes."""
 
-    def __init__(self, stream=None, width: int = 30, label: str = "run"):
+    def __init__(self, stream=None, label: str = "run"):
         self.stream = sys.stderr if stream is None else stream
-        self.width = width
         self.label = label
         isatty = getattr(self.stream, "isatty", None)
         self.tty = bool(isatty and isatty())
         self._tenth = -1
-        self._drawn = False
-        self._last = None
+        self._bar = None
 
     def update(self, p) -> None:
         """Takes a :class:`serpentine.can.RunProgress`."""
-        self._last = p
         done = max(p.completed_step + 1, 0)
         total = p.last_step + 1
-        fraction = min(max(done / total if total else 1.0, 0.0), 1.0)
         what = f"step {p.completed_step} done" if p.event == "step" else p.phase
-        text = f"{done}/{total} steps {100 * fraction:3.0f}%  {p.time_s:7.2f} s  {what}"
-        if p.fault:
-            text += "  FAULT"
+        status = f"{p.time_s:7.2f} s  {what}" + ("  FAULT" if p.fault else "")
         if self.tty:
-            filled = int(round(self.width * fraction))
-            bar = "#" * filled + "-" * (self.width - filled)
-            self.stream.write(f"\r{self.label} [{bar}] {text}\033[K")
-            self.stream.flush()
-            self._drawn = True
+            if self._bar is None:
+                from tqdm import tqdm
+
+                self._bar = tqdm(total=total, unit="step", desc=self.label, file=self.stream, leave=True)
+            self._bar.set_postfix_str(status, refresh=False)
+            self._bar.update(done - self._bar.n)
             return
+        fraction = min(max(done / total if total else 1.0, 0.0), 1.0)
         tenth = int(math.floor(10 * fraction + 1e-9))
         if tenth > self._tenth or p.fault:
             self._tenth = tenth
-            self.stream.write(f"{self.label}: {text}\n")
+            self.stream.write(f"{self.label}: {done}/{total} steps {100 * fraction:3.0f}%  {status}\n")
             self.stream.flush()
 
     def close(self) -> None:
-        if self.tty and self._drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._drawn = False
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _cmd_run(args) -> int:
@@ -171,7 +126,7 @@ def _cmd_run(args) -> int:
             "or --bus INTERFACE:CHANNEL (real drives)",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_USAGE
     if args.simulate and args.bus is not None and not args.bus.startswith("virtual:"):
         print(
             "serpentine run: error: --simulate runs the drives on python-can's virtual bus; "
@@ -179,24 +134,24 @@ def _cmd_run(args) -> int:
             "is a real adapter (drop --simulate to use it)",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_USAGE
     if args.realtime and not args.simulate:
         print(
             "serpentine run: error: --realtime belongs to --simulate (real buses always run in real time)",
             file=sys.stderr,
         )
-        return 2
+        return EXIT_USAGE
     if args.view is not None and args.history is None:
         print("serpentine run: error: --view follows the run's history: give --history FILE", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     if args.sync_ms * 1000 < args.cycle_us:
         print("serpentine run: error: --sync-ms: expected at least one loop cycle", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     try:
         plan = read_plan(args.plan)
     except PlanFileError as exc:
         print(f"serpentine run: error: {exc}", file=sys.stderr)
-        return _EXIT_SETUP
+        return EXIT_INVALID_INPUT
     config = scan.default_config(
         sync_ms=args.sync_ms,
         approach=args.approach,
@@ -211,7 +166,7 @@ def _cmd_run(args) -> int:
         drives = scan.drive_setups(eds)
     except ValueError as exc:
         print(f"serpentine run: error: --eds: {exc}", file=sys.stderr)
-        return 2 if "NODE" in str(exc) else _EXIT_SETUP
+        return EXIT_USAGE if "NODE" in str(exc) else EXIT_INVALID_INPUT
 
     network = bus = view = None
     try:
@@ -233,7 +188,7 @@ def _cmd_run(args) -> int:
                 bus = scan.open_bus(args.bus, **kwargs)
             except Exception as exc:  # python-can raises many kinds for a missing adapter or driver
                 print(f"serpentine run: error: cannot open --bus {args.bus}: {exc}", file=sys.stderr)
-                return 3
+                return EXIT_BUS_UNAVAILABLE
             clock = scan.MonotonicClock()
             where = f"bus {args.bus}"
         bar = None if args.no_progress else ProgressBar()
@@ -253,7 +208,7 @@ def _cmd_run(args) -> int:
             )
         except (PlanFileError, ValueError, scan.HistoryError) as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)
-            return _EXIT_SETUP
+            return EXIT_INVALID_INPUT
         print(
             f"run: {args.plan}: steps 0..{runner.controller.last_step} (step 0: the start), "
             f"{plan.target.shape[1]} axes; {where}"
@@ -263,7 +218,7 @@ def _cmd_run(args) -> int:
             result = runner.run()
         except scan.HistoryError as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)
-            return _EXIT_SETUP
+            return EXIT_INVALID_INPUT
         finally:
             if bar is not None:
                 bar.close()
