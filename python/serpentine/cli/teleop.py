@@ -16,14 +16,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-__all__ = ["add_parser"]
+from .types import EXIT_INVALID_INPUT
 
-_EXIT_SETUP = 1
+__all__ = ["add_parser"]
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    from .types import positive_float
-    from .types import whole_number as _whole
+    from .types import positive_float, whole_number
 
     p = sub.add_parser(
         "teleop",
@@ -48,7 +47,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--record", metavar="FILE.jsonl", help="write the sample each period used (replays the same)"
     )
     p.add_argument(
-        "--period-ms", type=_whole(1, 1000), default=50, metavar="MS", help="control period (default 50)"
+        "--period-ms",
+        type=whole_number(1, 1000),
+        default=50,
+        metavar="MS",
+        help="control period (default 50)",
     )
     p.add_argument("--tip-speed", type=positive_float, default=20.0, metavar="MM_S", help="mm/s at full feed")
     p.add_argument(
@@ -59,7 +62,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--cycle-us",
-        type=_whole(100, 100_000),
+        type=whole_number(100, 100_000),
         default=1000,
         metavar="US",
         help="drive loop period (default 1000)",
@@ -117,7 +120,7 @@ def _cmd_teleop(args) -> int:
         result = runner.run()
     except (ValueError, scan.HistoryError) as exc:
         print(f"serpentine teleop: error: {exc}", file=sys.stderr)
-        return _EXIT_SETUP
+        return EXIT_INVALID_INPUT
     finally:
         network.close()
     if args.history is not None and result.completed:
