@@ -25,6 +25,7 @@ inline constexpr int ok = 0;
 inline constexpr int error = 1;  ///< an invalid plan, an unusable history, a setup failure
 inline constexpr int usage = 2;
 inline constexpr int bus_unavailable = 3;  ///< the bus cannot be opened (no AF_CAN, no interface, bad fd)
+inline constexpr int input_lost = 5;       ///< teleop: the input device or pipe is gone; the arm halted
 }  // namespace exit_code
 
 /// The exit code of a fault class: 10 + its place in FaultClass (heartbeat missing 10 ... history
@@ -51,6 +52,9 @@ class RetractEnvelope final : public StartCheck {
  public:
   RetractEnvelope(const Plan& plan, int last_step, std::int64_t window);
   bool accept(const canopen::Controller& controller) noexcept override;
+  /// Widens axis a's window by by[a] counts (a teleop history: the arm may stand up to the
+  /// stream's look-ahead past its last row).
+  void widen(const std::vector<std::int64_t>& by);
   /// Why accept() refused, in words (empty when it did not).
   const char* refusal() const noexcept { return refusal_; }
   std::int64_t low(int axis) const { return low_[static_cast<std::size_t>(axis)]; }
@@ -69,8 +73,9 @@ using Command = std::function<int()>;
 /// what must fit together (throwing UsageError) and sets `chosen`. One per file of commands,
 /// listed once in cli.cpp.
 using AddCommands = void (*)(CLI::App& app, Command& chosen);
-void add_run_commands(CLI::App& app, Command& chosen);   ///< run, retract (cli_run.cpp)
-void add_check_command(CLI::App& app, Command& chosen);  ///< check (cli_check.cpp)
+void add_run_commands(CLI::App& app, Command& chosen);    ///< run, retract (cli_run.cpp)
+void add_check_command(CLI::App& app, Command& chosen);   ///< check (cli_check.cpp)
+void add_teleop_command(CLI::App& app, Command& chosen);  ///< teleop (cli_teleop.cpp)
 
 /// Options that do not fit together, found after parsing: exit 2 like CLI11's own errors.
 struct UsageError : std::runtime_error {

@@ -15,6 +15,7 @@
 #include "serpentine/canopen/object_dictionary.hpp"
 #include "serpentine/canopen/plan_set_points.hpp"
 #include "sha256.hpp"
+#include "teleop_history.hpp"
 #include "timing.hpp"
 
 namespace serpentine::can {
@@ -386,6 +387,14 @@ int command_retract(const Options& o) {
     say("history '%s' is empty: no step was completed, nothing to retract", o.history.c_str());
     return exit_code::ok;
   }
+  if (history->meta("session") == "teleop") {  // a manual session's: its rows are the steps
+    Plan flown;
+    if (!teleop_rows_plan(plan, rows, flown, error)) {
+      say("history '%s': %s", o.history.c_str(), error.c_str());
+      return exit_code::error;
+    }
+    plan = std::move(flown);
+  }
   std::vector<int> recorded;
   for (const HistoryRow& row : rows) recorded.push_back(row.step);
   if (const int code = check_dry_run(o, *history, recorded); code >= 0) return code;
@@ -401,6 +410,7 @@ int command_retract(const Options& o) {
   if (!load_drives(o, config)) return exit_code::error;
   config.approach_start = true;  // to the last recorded step, from the segment it stopped on:
   RetractEnvelope envelope(plan, rows.back().step, std::max(config.start_window, config.target_window));
+  if (history->meta("session") == "teleop") envelope.widen(teleop_reach(history->meta("teleop_reach")));
   history->log_event("retract", rows.back().step, "from step " + std::to_string(rows.back().step));
   Session session;
   if (const int code = open_session(o, legs, rows.back().targets, session); code >= 0) return code;
@@ -524,6 +534,10 @@ RetractEnvelope::RetractEnvelope(const Plan& plan, int last_step, std::int64_t w
     low_.push_back(lo - window);
     high_.push_back(hi + window);
   }
+}
+
+void RetractEnvelope::widen(const std::vector<std::int64_t>& by) {
+  for (std::size_t a = 0; a < by.size() && a < low_.size(); ++a) low_[a] -= by[a], high_[a] += by[a];
 }
 
 bool RetractEnvelope::accept(const Controller& controller) noexcept {

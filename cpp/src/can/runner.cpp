@@ -410,6 +410,7 @@ LoopReport Loop::run() noexcept {
          (controller_.continuous() && controller_.phase() == ControllerPhase::streaming)))
       recorder_.wait_for(controller_.completed_step());
     controller_.step_recorded(recorder_.recorded());
+    if (options_.hook) options_.hook->cycle(controller_, now);
     const ControllerStatus status = controller_.tick(now);
     check_start(now, report);
     flush(now, deadline + cycle, report);
