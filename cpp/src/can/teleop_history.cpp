@@ -39,10 +39,6 @@ bool teleop_rows_plan(const Plan& start, const std::vector<HistoryRow>& rows, Pl
   out = Plan{};
   out.manipulator_entries = start.manipulator_entries;
   out.manipulator = start.manipulator;
-  out.cable_max_velocity = start.cable_max_velocity;
-  out.cable_max_acceleration = start.cable_max_acceleration;
-  out.feed_max_velocity = start.feed_max_velocity;
-  out.feed_max_acceleration = start.feed_max_acceleration;
   out.limits = start.limits;
   const PlanError e = set_arrangements(out, angles, base);
   if (!e.ok()) error = "the teleop rows: " + e.what();
