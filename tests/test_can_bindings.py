@@ -369,3 +369,15 @@ def test_the_committed_stubs_cover_the_canopen_module():
             names = set(ast.literal_eval(node.value))
     public = {n for n in dir(co) if not n.startswith("_")}
     assert not public - names, f"canopen.pyi lacks {sorted(public - names)}: run scripts/stubs.sh"
+
+
+def test_the_bring_up_reaction_fields_of_the_config_are_bound_and_checked():
+    c = co.ControllerConfig()
+    assert c.abort_connection_option == 3 and c.standstill_velocity == 200
+    c.abort_connection_option = 1
+    c.standstill_velocity = 50.0
+    assert c.abort_connection_option == 1 and c.standstill_velocity == 50.0
+    with pytest.raises(ValueError, match="abort_connection_option"):
+        c.abort_connection_option = 4
+    c.standstill_velocity = float("nan")
+    assert "standstill_velocity" in c.validation_error()

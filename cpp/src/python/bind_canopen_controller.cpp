@@ -294,6 +294,10 @@ void bind_controller(py::module_& m) {
                    "0x605A written at bring-up (2: quick stop ramp, then switch on disabled).");
   cfg.def_readwrite("quick_stop_deceleration_factor", &co::ControllerConfig::quick_stop_deceleration_factor,
                     "0x6085 = this x the drive's max acceleration.");
+  controller_field(cfg, "abort_connection_option", &co::ControllerConfig::abort_connection_option, 0, 3,
+                   "0x6007: what a drive does when it loses our heartbeat (3: quick stop).");
+  cfg.def_readwrite("standstill_velocity", &co::ControllerConfig::standstill_velocity,
+                    "Counts/s: after a fault an axis stands still only when it moves at most this.");
   cfg.def_readwrite(
       "drives", &co::ControllerConfig::drives,
       "DriveSetup per node (PDO layout, objects from an EDS); other nodes: default PDOs, probed.");
