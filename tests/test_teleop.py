@@ -192,7 +192,7 @@ def test_serpentine_teleop_simulate_flies_fig22_into_the_history(tmp_path, capsy
     db = sqlite3.connect(history)
     steps = db.execute("SELECT COUNT(*) FROM steps").fetchone()[0]
     flown = teleop.replay(m, log)
-    assert steps == len(flown.arrangements)  # the start and every move, each completed on the drives
+    assert steps == flown.history_size  # row j = the planner's history entry j (retreated to the start)
     limit = float(m.yaw_limit[0])
     worst = db.execute("SELECT MAX(ABS(alpha_rad)), MAX(ABS(theta_rad)) FROM step_joints").fetchone()
     assert max(worst) <= limit + 1e-12

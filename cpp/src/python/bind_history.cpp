@@ -96,16 +96,19 @@ void bind_history(py::module_& parent) {
       .def(
           "begin_run",
           [](History& h, const std::string& plan_path, const std::string& plan_text, int plan_steps,
-             int sections, const std::vector<int>& node_ids, bool keep_start, bool dry_run) {
+             int sections, const std::vector<int>& node_ids, bool keep_start, bool dry_run,
+             const std::string& session, const std::string& reach) {
             std::string error;
-            check(h.begin_run({plan_path, plan_text, plan_steps, sections, node_ids}, keep_start, dry_run,
-                              error),
+            check(h.begin_run({plan_path, plan_text, plan_steps, sections, node_ids, session, reach},
+                              keep_start, dry_run, error),
                   h, error);
           },
           py::arg("plan_path"), py::arg("plan_text"), py::arg("plan_steps"), py::arg("sections"),
           py::arg("node_ids"), py::arg("keep_start") = false, py::arg("dry_run") = false,
+          py::arg("session") = "", py::arg("reach") = "",
           "Writes the meta rows of a run (plan_sha256 of plan_text's UTF-8 bytes) and deletes the step "
-          "rows (with keep_start, all but step 0).")
+          "rows (with keep_start, all but step 0). session 'teleop' and reach (meta teleop_reach, counts "
+          "per axis) mark a manual session's history, whose rows are the planner's history entries.")
       .def(
           "insert_step",
           [](History& h, int step, double time_unix_s, double elapsed_s, double duration_s, double base_mm,

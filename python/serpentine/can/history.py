@@ -109,9 +109,13 @@ class History:
 
     # -- writing -----------------------------------------------------------------------------------
 
-    def begin_run(self, plan, plan_path: str, plan_text: str, dry_run: bool = False) -> None:
+    def begin_run(
+        self, plan, plan_path: str, plan_text: str, dry_run: bool = False, *, session: str = "", reach=None
+    ) -> None:
         """Starts a run: deletes every step row and writes the meta rows of this plan (``dry_run``:
-        the steps will be simulated ones, meta dry_run = '1')."""
+        the steps will be simulated ones, meta dry_run = '1'). A manual session passes
+        ``session="teleop"`` and ``reach`` (counts per axis the arm may stand past the last row,
+        meta teleop_reach): its rows are the planner's history entries, which retract flies back."""
         with _failures():
             self._h.begin_run(
                 str(plan_path),
@@ -121,6 +125,8 @@ class History:
                 [int(n) for n in plan.node_ids],
                 keep_start=False,
                 dry_run=dry_run,
+                session=session,
+                reach="" if reach is None else " ".join(str(int(v)) for v in reach),
             )
 
     def insert_step(self, plan, step: int, time_unix_s: float, elapsed_s: float) -> None:
@@ -139,6 +145,26 @@ class History:
                 plan.velocity[step],
                 plan.acceleration[step],
                 plan.angles[step],
+            )
+
+    def insert_arrangement(
+        self, step: int, time_unix_s: float, elapsed_s: float, base_mm: float, node_ids, targets, angles
+    ) -> None:
+        """Records step ``step`` as an arrangement reached by streaming (no step profile: velocity
+        and acceleration 0), ``angles`` alpha_1, theta_1, ... rad; durable on return."""
+        zeros = np.zeros(len(targets), dtype=np.int64)
+        with _failures():
+            self._h.insert_step(
+                int(step),
+                float(time_unix_s),
+                float(elapsed_s),
+                0.0,
+                float(base_mm),
+                np.asarray(node_ids, dtype=np.int32),
+                np.asarray(targets, dtype=np.int64),
+                zeros,
+                zeros,
+                np.asarray(angles, dtype=float).ravel(),
             )
 
     def delete_step(self, step: int) -> None:

@@ -239,6 +239,10 @@ class PlanRunner:
         Overrides the configuration's motion mode: ``"continuous"`` streams a set-point every SYNC
         in cyclic synchronous position (profile position for the whole run if a drive lacks it).
         Default: the configuration's when one is given, else the plan's ``motion``.
+    cycle_hook : callable(controller, now_ns), optional
+        Called every cycle after the receive and the history's bookkeeping, just before the
+        controller's tick: the executable's ``CycleHook`` (the teleop periods drive the online
+        controller from it, :mod:`serpentine.can.teleop_runner`).
     """
 
     def __init__(
@@ -259,8 +263,10 @@ class PlanRunner:
         simulated: bool = False,
         drives=None,
         motion: str | None = None,
+        cycle_hook: Callable[[Controller, int], None] | None = None,
     ):
         self.simulated = simulated
+        self.cycle_hook = cycle_hook
         if isinstance(plan, _plan.Plan):
             self.plan = plan
             self.plan_text = plan.to_text()
@@ -324,12 +330,11 @@ class PlanRunner:
         if c.phase != _Phase.idle:
             raise RuntimeError("PlanRunner.run: this runner has run already; make a new one")
         history = None
-        recorder = ImmediateRecorder()
         now = self.clock.now_ns()
         self._t0 = now
         if self.history_path is not None:
             history = self._open_history()
-            recorder = HistoryRecorder(history, self.plan, now)
+        recorder = self._recorder(history, now)
         deadline = now
         simulated = getattr(self.clock, "simulated", False)
         c.start(now)
@@ -358,6 +363,8 @@ class PlanRunner:
                 ):
                     recorder.wait_for(c.completed_step)
                 c.step_recorded(recorder.recorded)
+                if self.cycle_hook is not None:
+                    self.cycle_hook(c, now)
                 status = c.tick(now)
                 self._flush(now)
                 self._events(recorder, now)
@@ -380,11 +387,7 @@ class PlanRunner:
             self._end = now
             if history is not None:
                 try:
-                    if c.status == _Status.completed:
-                        history.log_event("end", c.completed_step, "completed")
-                    elif c.fault:
-                        words = f"{_co.fault_class_name(c.fault.kind)}: {c.fault.description}"
-                        history.log_event("fault", c.fault.step, words)
+                    self._log_end(history)
                 except HistoryError:
                     pass
                 history.close()
@@ -416,13 +419,31 @@ class PlanRunner:
                     f"(serpentine-can retract --history {self.history_path} --bus ...) "
                     "or use another history file"
                 )
-            history.begin_run(self.plan, self.plan_path, self.plan_text, dry_run=self.simulated)
-            bus = getattr(self.bus, "channel_info", None) or type(self.bus).__name__
-            history.log_event("run", -1, f"plan {self.plan_path} on {bus}")
+            self._begin_run(history)
         except BaseException:
             history.close()
             raise
         return history
+
+    def _begin_run(self, history: History) -> None:
+        """The meta rows of this run and its first event (a teleop session writes its own)."""
+        history.begin_run(self.plan, self.plan_path, self.plan_text, dry_run=self.simulated)
+        bus = getattr(self.bus, "channel_info", None) or type(self.bus).__name__
+        history.log_event("run", -1, f"plan {self.plan_path} on {bus}")
+
+    def _recorder(self, history: History | None, now: int):
+        """What commits the completed steps: the plan's rows, from a thread of its own (no
+        history: nothing, a step counts as recorded once it completes)."""
+        return ImmediateRecorder() if history is None else HistoryRecorder(history, self.plan, now)
+
+    def _log_end(self, history: History) -> None:
+        """The run's last event: completed, or the fault in words."""
+        c = self.controller
+        if c.status == _Status.completed:
+            history.log_event("end", c.completed_step, "completed")
+        elif c.fault:
+            words = f"{_co.fault_class_name(c.fault.kind)}: {c.fault.description}"
+            history.log_event("fault", c.fault.step, words)
 
     def _receive(self, now: int) -> None:
         c = self.controller

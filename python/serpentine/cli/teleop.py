@@ -1,22 +1,23 @@
-"""``serpentine teleop``: fly the arm by hand (docs/design.md §14), here from an input log on
-simulated drives.
+"""``serpentine teleop``: fly the arm by hand, live (docs/design.md §14), on simulated drives or
+any python-can bus.
 
-The C++ executor flies the log on the control clock (serpentine.teleop.replay): each period's
-command becomes one planner motion within the drives' limits, or a refusal that holds the arm.
-The arrangements it reaches are then executed on the simulated CiA 402 drives (the C++ drive
-simulator, one per node, on python-can's virtual bus, simulated time) by the controller of
-``serpentine run``, which commits every completed step to the SQLite history; the operator's
-events (refusals with the planner's reason, dead-man, stale input) go into its events table.
-Live sources: a gamepad (js:DEV, evdev:DEV) or the terminal keyboard (keyboard); real buses are
-not wired yet.
+Every operator period (default 50 ms) one command, from an input log, a gamepad or the terminal
+keyboard, goes through the C++ online executor (the planner in the loop) into the Controller's
+online continuous motion (cyclic synchronous position) inside the loop of ``serpentine run``
+(:class:`serpentine.can.teleop_runner.TeleopRunner`, the executable's ``serpentine-can teleop``
+semantics): waypoints are streamed as they come, the dead-man's release halts, every waypoint the
+arm passes is committed to the history (row j = the planner's history entry j, so
+``serpentine-can retract`` works afterwards), refusals and the other operator events are logged
+with the planner's reason. Exit 0 when the session is done, 5 when the input is gone.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 
-from .types import EXIT_INVALID_INPUT
+from .types import EXIT_BUS_UNAVAILABLE, EXIT_INVALID_INPUT, EXIT_USAGE
 
 __all__ = ["add_parser"]
 
@@ -26,12 +27,20 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "teleop",
-        help="fly the arm by hand from an input log (JSON lines) on simulated drives",
-        description="Manual navigation: an input log (one JSON object per control period: t, yaw, pitch, "
-        "feed, enable, and the buttons quick_stop, aim) flown through the online executor and executed on "
-        "simulated CiA 402 drives, every step committed to the history. Exit 0 when the session is done.",
+        help="fly the arm by hand, live: an input log, a gamepad or the keyboard, on simulated or real drives",
+        description="Manual navigation: each control period one operator command (t, yaw, pitch, feed, enable, "
+        "and the buttons quick_stop, aim) goes through the online executor into the drives' continuous motion "
+        "(cyclic synchronous position), every step committed to the history. Exit 0 when the session is done, "
+        "5 when the input is gone, else serpentine-can's codes.",
     )
-    p.add_argument("--simulate", action="store_true", help="simulated drives on python-can's virtual bus")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument(
+        "--simulate", action="store_true", help="simulated CSP drives on python-can's virtual bus, simulated time"
+    )
+    where.add_argument(
+        "--bus", metavar="INTERFACE:CHANNEL", help="python-can bus, e.g. socketcan:can0, pcan:PCAN_USBBUS1"
+    )
+    p.add_argument("--bitrate", type=whole_number(10_000, 8_000_000), help="bit rate for adapters that need it")
     p.add_argument(
         "--input",
         metavar="FILE.jsonl|js:DEV|evdev:DEV|keyboard",
@@ -41,7 +50,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "B = quick stop), or the terminal keyboard: keyboard (space = enable, w/s = feed, arrows = "
         "yaw/pitch, a = aim, q = quick stop)",
     )
-    p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per completed step")
+    p.add_argument("--history", metavar="FILE", help="SQLite history: one durable row per planner step")
     p.add_argument("--manipulator", metavar="FILE", help="manipulator TOML file (default: the prototype)")
     p.add_argument(
         "--record", metavar="FILE.jsonl", help="write the sample each period used (replays the same)"
@@ -51,7 +60,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         type=whole_number(1, 1000),
         default=50,
         metavar="MS",
-        help="control period (default 50)",
+        help="operator period: one command, one step (default 50)",
     )
     p.add_argument("--tip-speed", type=positive_float, default=20.0, metavar="MM_S", help="mm/s at full feed")
     p.add_argument(
@@ -67,6 +76,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar="US",
         help="drive loop period (default 1000)",
     )
+    p.add_argument(
+        "--sync-ms", type=whole_number(1, 255), default=10, metavar="MS", help="SYNC = set-point period (10)"
+    )
     p.set_defaults(run=_cmd_teleop)
     return p
 
@@ -74,127 +86,152 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def _cmd_teleop(args) -> int:
     from .. import can as scan
     from .. import teleop
+    from ..can.teleop_runner import TeleopRunner
+    from ..errors import InputError
     from ..manipulator import Manipulator
-    from ..plan import plan_motion
 
-    if not args.simulate:
-        print(
-            "serpentine teleop: error: expected --simulate (real buses are not wired to teleop yet)",
-            file=sys.stderr,
+    def fail(code: int, words: str) -> int:
+        print(f"serpentine teleop: error: {words}", file=sys.stderr)
+        return code
+
+    if args.sync_ms * 1000 < args.cycle_us:
+        return fail(EXIT_USAGE, "--sync-ms: expected at least one loop cycle")
+    if args.period_ms < args.sync_ms:
+        return fail(
+            EXIT_USAGE,
+            f"--period-ms {args.period_ms} is shorter than --sync-ms {args.sync_ms}: expected at least one "
+            "set-point per operator period",
         )
-        return 2
-    m = Manipulator.prototype() if args.manipulator is None else Manipulator.from_toml(args.manipulator)
+    live = args.input.startswith(("js:", "evdev:")) or args.input == "keyboard"
+    try:
+        m = Manipulator.prototype() if args.manipulator is None else Manipulator.from_toml(args.manipulator)
+    except (OSError, ValueError) as exc:
+        return fail(EXIT_INVALID_INPUT, f"--manipulator: {exc}")
     rates = teleop.Rates(args.period_ms / 1000.0, args.tip_speed, args.turn_rate, args.aim_rate)
-    if args.input.startswith(("js:", "evdev:")) or args.input == "keyboard":
-        try:
-            flown = _fly_live(m, args.input, rates)
-        except OSError as exc:
-            print(f"serpentine teleop: error: {exc}", file=sys.stderr)
-            return 2
-    else:
-        flown = teleop.replay(m, args.input, rates=rates)
-    if args.record is not None:
-        teleop.write_input_log(args.record, flown.samples)
-    moves = len(flown.arrangements) - 1
-    print(
-        f"teleop: {args.input}: {flown.periods} periods of {args.period_ms} ms, {moves} moves, "
-        f"{sum(e.kind == 'refused' for e in flown.events)} refused periods"
-    )
-    told = _told(flown.events)
-    for e, periods in told:
-        again = f" ({periods} periods)" if periods > 1 else ""
-        print(f"  t = {e.time:8.3f} s  after move {e.moves}: {e.message}{again}")
-    plan = plan_motion(m, flown.arrangements)
-    network = scan.SimulatedNetwork.for_plan(plan)
-    try:
-        runner = scan.PlanRunner(
-            plan,
-            network.host_bus(),
-            config=scan.default_config(),
-            clock=network.clock(),
-            period=args.cycle_us * 1e-6,
-            history=args.history,
-            simulated=True,
-            handle_signals=True,
-        )
-        result = runner.run()
-    except (ValueError, scan.HistoryError) as exc:
-        print(f"serpentine teleop: error: {exc}", file=sys.stderr)
-        return EXIT_INVALID_INPUT
-    finally:
-        network.close()
-    if args.history is not None and result.completed:
-        with scan.History(args.history) as history:
-            history.log_event(
-                "teleop", None, f"input log {args.input}: {flown.periods} periods, {moves} moves"
-            )
-            for e, periods in told:
-                again = (
-                    f" ({periods} periods from t = {e.time:.3f} s)"
-                    if periods > 1
-                    else f" (t = {e.time:.3f} s)"
-                )
-                history.log_event(f"teleop_{e.kind}", e.moves, e.message + again)
-    for line in result.summary_lines():
-        print(line)
-    if not result.completed:
-        print(f"serpentine teleop: FAULT: {result.reason}", file=sys.stderr)
-    return result.exit_code
-
-
-def _fly_live(m, spec: str, rates):
-    """The gamepad or the terminal keyboard flown live in the planner loop (wall clock), a
-    one-line status on stderr, until quick stop, the device is gone or Ctrl-C."""
-    import contextlib
-
-    from .. import teleop
-
     with contextlib.ExitStack() as stack:
-        if spec == "keyboard":
-            stack.enter_context(teleop.cbreak(sys.stdin.fileno()))  # restored on any exit
+        if args.input == "keyboard":
+            try:
+                stack.enter_context(teleop.cbreak(sys.stdin.fileno()))  # restored on any exit
+            except OSError as exc:
+                return fail(EXIT_USAGE, str(exc))
             source = teleop.KeyboardSource(sys.stdin.fileno())
-            help_line = f"teleop: flying live from the keyboard: {teleop.keyboard.HELP}"
-        else:
-            source = teleop.DeviceSource.open(spec)
+            print(f"teleop: flying live from the keyboard: {teleop.keyboard.HELP}", file=sys.stderr)
+        elif live:
+            try:
+                source = teleop.DeviceSource.open(args.input)
+            except InputError as exc:
+                return fail(EXIT_USAGE, str(exc))
             stack.callback(source.close)
-            help_line = (
-                f"teleop: flying live from {spec}: hold RB (enable), right stick y feeds, left stick "
-                "steers, LB aims, B quick stop; Ctrl-C ends the session"
+            print(
+                f"teleop: flying live from {args.input}: hold RB (enable), right stick y feeds, left stick "
+                "steers, LB aims, B quick stop; Ctrl-C ends the session",
+                file=sys.stderr,
             )
-        print(help_line, file=sys.stderr)
-        return _fly_with_status(m, source, rates)
-
-
-def _fly_with_status(m, source, rates):
-    from .. import teleop
-
-    tty = sys.stderr.isatty()
-    last = [""]
-
-    def status(result, arrangement) -> None:
-        if result.event == "refused":
-            last[0] = result.message
-        if tty:
-            tip = ", ".join(f"{v:.1f}" for v in arrangement.tip)
-            line = f"t {result.time:7.2f} s  tip ({tip})  base {arrangement.base:7.2f} mm  {result.motion}"
-            sys.stderr.write(f"\r{line}  {last[0][:60]}\033[K")
-        elif result.event != "none":
-            print(f"t {result.time:7.2f} s  {result.message}", file=sys.stderr)
-
-    try:
-        return teleop.fly_live(m, source, rates=rates, on_period=status)
-    finally:
-        if tty:
-            sys.stderr.write("\n")
-
-
-def _told(events) -> list:
-    """The events as the operator is told them: a refusal repeated period after period (the
-    operator holding the stick into a limit) once, with the number of periods it lasted."""
-    out = []
-    for e in events:
-        if out and out[-1][0].message == e.message and out[-1][0].moves == e.moves:
-            out[-1][1] += 1
         else:
-            out.append([e, 1])
-    return [(e, n) for e, n in out]
+            source = args.input
+        if args.simulate:
+            network = scan.SimulatedNetwork.for_manipulator(m, supported_modes=scan.CSP_DRIVE_MODES)
+            stack.callback(network.close)
+            bus = network.host_bus()
+            if live:  # a person at the stick: the drives run in real time
+                network.start(period=args.cycle_us * 1e-6)
+                clock = scan.MonotonicClock()
+                where = f"{len(network.drives)} simulated drives on virtual:{network.channel}, real time"
+            else:
+                clock = network.clock()
+                where = f"{len(network.drives)} simulated drives on virtual:{network.channel}, simulated time"
+        else:
+            kwargs = {} if args.bitrate is None else {"bitrate": args.bitrate}
+            try:
+                bus = scan.open_bus(args.bus, **kwargs)
+            except Exception as exc:  # python-can raises many kinds for a missing adapter or driver
+                return fail(EXIT_BUS_UNAVAILABLE, f"cannot open --bus {args.bus}: {exc}")
+            stack.callback(bus.shutdown)
+            clock = scan.MonotonicClock()
+            where = f"bus {args.bus}"
+        status = _Status(m, sys.stderr)
+        stack.callback(status.close)
+        try:
+            runner = TeleopRunner(
+                m,
+                bus,
+                source,
+                rates=rates,
+                config=scan.default_config(sync_ms=args.sync_ms),
+                clock=clock,
+                period=args.cycle_us * 1e-6,
+                history=args.history,
+                simulated=args.simulate,
+                handle_signals=True,
+                tell=status.tell,
+                on_period=status.period if status.tty else None,
+            )
+        except (InputError, ValueError) as exc:
+            return fail(EXIT_INVALID_INPUT, str(exc))
+        print(f"teleop: {args.input}, period {args.period_ms} ms, {m.axes} axes; {where}")
+        try:
+            result = runner.run()
+        except scan.HistoryError as exc:
+            return fail(EXIT_INVALID_INPUT, str(exc))
+        status.close()
+        if args.record is not None:
+            teleop.write_input_log(args.record, result.flown.samples)
+        for line in result.summary_lines():
+            print(line)
+        if args.record is not None:
+            print(f"record             {args.record} ({len(result.flown.samples)} samples)")
+        if not result.run.completed:
+            print(f"serpentine teleop: FAULT: {result.run.reason}", file=sys.stderr)
+        elif result.end == "input_lost":
+            print(f"serpentine teleop: input lost: {result.why}", file=sys.stderr)
+        return result.exit_code
+
+
+class _Status:
+    """What the operator sees: every event as a line on stdout; on a terminal, a one-line live status
+    on stderr (time, tip, base, feed, the joint angle closest to its limit, the last refusal)."""
+
+    def __init__(self, m, stream):
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.limits = _joint_limits(m)
+        self.refusal = ""
+        self._drawn = False
+
+    def tell(self, line: str) -> None:
+        if self.tty and self._drawn:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+        print(line, flush=True)
+
+    def period(self, result, arrangement, command) -> None:
+        if result.event == "refused":
+            self.refusal = result.message
+        tip = ", ".join(f"{v:.1f}" for v in arrangement.tip)
+        line = (
+            f"t {result.time:7.2f} s  tip ({tip})  base {arrangement.base:7.2f} mm  feed {command.feed:+.2f}  "
+            f"{_closest_limit(arrangement.angles, self.limits)}  {self.refusal[:60]}"
+        )
+        self.stream.write(f"\r{line}\033[K")
+        self.stream.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        if self.tty and self._drawn:
+            self.stream.write("\n")
+            self._drawn = False
+
+
+def _joint_limits(m):
+    import numpy as np
+
+    return np.column_stack([np.asarray(m.yaw_limit, float), np.asarray(m.pitch_limit, float)])
+
+
+def _closest_limit(angles, limits) -> str:
+    """The joint angle nearest its limit, as a share of it: ``J3 pitch 74%``."""
+    import numpy as np
+
+    share = np.abs(np.asarray(angles, float)) / limits
+    j, c = np.unravel_index(int(np.argmax(share)), share.shape)
+    return f"J{j + 1} {'pitch' if c else 'yaw'} {100 * share[j, c]:3.0f}%"
