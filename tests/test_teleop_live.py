@@ -34,7 +34,9 @@ def script(*phases):
 
 
 # The paper's Fig. 22, short: advance, bend up then down while advancing, let go, retreat past the start.
-FIG22 = script((0.5, 0, 0, 1.0), (1.5, 0, 1.0, 1.0), (1.5, 0, -1.0, 1.0), (0.5, 0, 0, 0, False), (4.0, 0, 0, -1.0))
+FIG22 = script(
+    (0.5, 0, 0, 1.0), (1.5, 0, 1.0, 1.0), (1.5, 0, -1.0, 1.0), (0.5, 0, 0, 0, False), (4.0, 0, 0, -1.0)
+)
 
 
 class Fly:
@@ -90,8 +92,14 @@ def test_fig22_flown_live_into_the_history(tmp_path):
     refusal = db.execute("SELECT detail FROM events WHERE kind = 'teleop_refused'").fetchone()[0]
     assert "cannot retract" in refusal  # the planner's reason
     # The drives rest where the last row says, within the target window.
-    last = np.array([t for (t,) in db.execute("SELECT target FROM step_axes WHERE step = ? ORDER BY axis",
-                                              (flown.history_size - 1,))])
+    last = np.array(
+        [
+            t
+            for (t,) in db.execute(
+                "SELECT target FROM step_axes WHERE step = ? ORDER BY axis", (flown.history_size - 1,)
+            )
+        ]
+    )
     assert np.abs(fly.positions[-1] - last).max() <= 10
 
 
@@ -109,7 +117,10 @@ def test_every_row_within_limits_while_bent(tmp_path):
     assert 0 < max(worst) <= LIMIT + 1e-12
     limits = drive_limits(fly.m)
     targets = np.array(
-        [[t for (t,) in db.execute("SELECT target FROM step_axes WHERE step = ? ORDER BY axis", (s,))] for s in rows]
+        [
+            [t for (t,) in db.execute("SELECT target FROM step_axes WHERE step = ? ORDER BY axis", (s,))]
+            for s in rows
+        ]
     )
     assert (targets >= limits.min_position).all() and (targets <= limits.max_position).all()
 
@@ -226,7 +237,11 @@ def test_serpentine_teleop_refuses_drives_without_csp(tmp_path):
     network = scan.SimulatedNetwork.for_manipulator(m)
     try:
         runner = TeleopRunner(
-            m, network.host_bus(), script((0.5, 0, 0, 1.0)), clock=network.clock(), simulated=True,
+            m,
+            network.host_bus(),
+            script((0.5, 0, 0, 1.0)),
+            clock=network.clock(),
+            simulated=True,
             handle_signals=False,
         )
         r = runner.run()

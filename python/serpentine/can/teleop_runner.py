@@ -356,7 +356,10 @@ class TeleopRunner(PlanRunner):
         config.motion = _co.MotionMode.continuous
         config.online = True
         if config.sync_period_ns > round(period_ms) * 1_000_000:
-            raise ValueError("the operator period is shorter than the SYNC period: expected at least one set-point per period")
+            raise ValueError(
+                "the operator period is shorter than the SYNC period: expected at least one set-point "
+                "per period"
+            )
         self.manipulator = m
         self.tell = tell
         self.on_period = on_period
@@ -414,6 +417,13 @@ class TeleopRunner(PlanRunner):
         result = super().run()
         p = self.periods
         return TeleopResult(
-            result, p.end, self._why(), self.flight.result(), p.periods, p.moves, p.refused, p.late,
+            result,
+            p.end,
+            self._why(),
+            self.flight.result(),
+            p.periods,
+            p.moves,
+            p.refused,
+            p.late,
             self._teleop_recorder.top,
         )

@@ -27,20 +27,25 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "teleop",
-        help="fly the arm by hand, live: an input log, a gamepad or the keyboard, on simulated or real drives",
-        description="Manual navigation: each control period one operator command (t, yaw, pitch, feed, enable, "
-        "and the buttons quick_stop, aim) goes through the online executor into the drives' continuous motion "
-        "(cyclic synchronous position), every step committed to the history. Exit 0 when the session is done, "
-        "5 when the input is gone, else serpentine-can's codes.",
+        help="fly the arm by hand, live: an input log, a gamepad or the keyboard, on simulated or "
+        "real drives",
+        description="Manual navigation: each control period one operator command (t, yaw, pitch, feed, "
+        "enable, and the buttons quick_stop, aim) goes through the online executor into the drives' "
+        "continuous motion (cyclic synchronous position), every step committed to the history. Exit 0 "
+        "when the session is done, 5 when the input is gone, else serpentine-can's codes.",
     )
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument(
-        "--simulate", action="store_true", help="simulated CSP drives on python-can's virtual bus, simulated time"
+        "--simulate",
+        action="store_true",
+        help="simulated CSP drives on python-can's virtual bus, simulated time",
     )
     where.add_argument(
         "--bus", metavar="INTERFACE:CHANNEL", help="python-can bus, e.g. socketcan:can0, pcan:PCAN_USBBUS1"
     )
-    p.add_argument("--bitrate", type=whole_number(10_000, 8_000_000), help="bit rate for adapters that need it")
+    p.add_argument(
+        "--bitrate", type=whole_number(10_000, 8_000_000), help="bit rate for adapters that need it"
+    )
     p.add_argument(
         "--input",
         metavar="FILE.jsonl|js:DEV|evdev:DEV|keyboard",
@@ -209,7 +214,8 @@ class _Status:
             self.refusal = result.message
         tip = ", ".join(f"{v:.1f}" for v in arrangement.tip)
         line = (
-            f"t {result.time:7.2f} s  tip ({tip})  base {arrangement.base:7.2f} mm  feed {command.feed:+.2f}  "
+            f"t {result.time:7.2f} s  tip ({tip})  base {arrangement.base:7.2f} mm  "
+            f"feed {command.feed:+.2f}  "
             f"{_closest_limit(arrangement.angles, self.limits)}  {self.refusal[:60]}"
         )
         self.stream.write(f"\r{line}\033[K")
