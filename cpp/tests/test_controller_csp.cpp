@@ -129,7 +129,9 @@ TEST(ControllerCsp, StreamsAPlanAndCompletesEveryStepOnEveryTarget) {
   for (std::size_t i = last_step_sent, rpdos = 0; i < bench.sent.size(); ++i) {
     const CanFrame& f = bench.sent[i];
     const bool sync = f.id == cob::sync, nmt = f.id == 0;
-    if ((sync || nmt) && syncs > 0) EXPECT_EQ(rpdos, bench.net.size()) << "frame " << i;
+    if ((sync || nmt) && syncs > 0) {
+      EXPECT_EQ(rpdos, bench.net.size()) << "frame " << i;
+    }
     if (nmt) break;
     if (sync) ++syncs, rpdos = 0;
     if (classify(f.id).function == CobFunction::rpdo1) {
