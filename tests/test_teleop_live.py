@@ -257,3 +257,38 @@ def test_a_period_shorter_than_the_sync_is_a_usage_error(tmp_path, capsys, argv)
     teleop.write_input_log(path, script((0.2, 0, 0, 1.0)))
     assert main(["teleop", "--simulate", "--input", str(path), *argv]) == 2
     assert "expected at least one set-point per operator period" in capsys.readouterr().err
+
+
+def test_the_same_frames_and_history_as_serpentine_can_teleop(tmp_path):
+    """DESIGN §5a replay: one input log through ``serpentine-can teleop --dry-run`` and through
+    this runner on the same simulated drives gives the same CAN frames, byte for byte, and the
+    same history rows."""
+    from test_serpentine_can import CAN, read_history
+
+    if CAN is None:
+        pytest.skip("serpentine-can not found (pip install ., or set SERPENTINE_CAN_BIN_DIR)")
+    import subprocess
+
+    log = script((0.5, 0, 0, 1.0), (1.0, 0.6, -0.4, 1.0), (0.3, 0, 0, 0, False), (0.5, 0, 0, -1.0))
+    path = tmp_path / "input.jsonl"
+    teleop.write_input_log(path, log)
+    exe_log, exe_db = tmp_path / "exe.log", tmp_path / "exe.sqlite"
+    done = subprocess.run(
+        [CAN, "teleop", "--input", str(path), "--dry-run", str(exe_log), "--history", str(exe_db)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    py_db = tmp_path / "py.sqlite"
+    fly = Fly(path, history=py_db, record_frames=True)
+    assert fly.result.exit_code == 0, fly.result.summary_lines()
+    theirs = [r.frame for r in scan.read_log(exe_log, format="candump")]
+    ours = [f for _, f in fly.runner.sent_frames()]
+    first = next((i for i, (a, b) in enumerate(zip(ours, theirs)) if a != b), None)
+    assert first is None, f"frame {first}: Python {ours[first]!r}, serpentine-can {theirs[first]!r}"
+    assert len(ours) == len(theirs)
+    (py_meta, py_steps), (exe_meta, exe_steps) = read_history(py_db), read_history(exe_db)
+    assert py_steps == exe_steps
+    for key in ("session", "teleop_reach", "plan_text", "plan_sha256", "dry_run"):
+        assert py_meta[key] == exe_meta[key], key

@@ -41,6 +41,7 @@ backwards to the start.)";
 constexpr const char* exit_codes = R"(exit codes:
   0 done    1 invalid plan, history or setup    2 usage    3 bus unavailable
   4 probe: a drive of the plan or list is absent or unfit
+  5 teleop: the input device or pipe is gone (the arm halted)
   10 heartbeat missing   11 EMCY   12 drive fault   13 following error   14 SDO abort
   15 SDO timeout   16 bus error (bus-off, error passive, closed)   17 TX queue full
   18 unexpected boot-up / NMT state   19 step overrun   20 bring-up failed   21 set-point refused
