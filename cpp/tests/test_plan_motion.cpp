@@ -135,8 +135,9 @@ TEST(PlanMotion, ContinuousTimesAreTheWholePlanTrajectoryWhenTheWindowHoldsIt) {
   EXPECT_EQ(plan.time[0], 0.0);
   for (int s = 1; s < plan.steps(); ++s) {
     EXPECT_GE(plan.time[s], plan.time[s - 1]) << s;
-    if (plan.target.row(s) == plan.target.row(s - 1))
+    if (plan.target.row(s) == plan.target.row(s - 1)) {
       EXPECT_EQ(plan.time[s], plan.time[s - 1]) << "a repeated step is passed with the one it repeats";
+    }
   }
   EXPECT_LE(plan.time[plan.steps() - 1], plan.motion_duration + 0.001);
 }

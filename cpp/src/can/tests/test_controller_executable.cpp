@@ -311,7 +311,7 @@ TEST(History, ADamagedFileIsRefusedWhenOpenedBeforeAnythingMoves) {
 TEST(Retract, LegsGoBackRowByRowAndDeleteWhatTheyLeave) {
   const Plan plan = make_plan(5);
   std::vector<HistoryRow> rows;
-  for (int s = 0; s <= 3; ++s) rows.push_back({s, plan.base[s], targets_of(plan, s)});
+  for (int s = 0; s <= 3; ++s) rows.push_back({s, plan.base[s], targets_of(plan, s), {}});
   Plan legs;
   std::vector<HistoryWriter::Action> actions;
   std::string error;
@@ -341,7 +341,7 @@ namespace {
 // A retract of rows 0..3 of a 6-step plan from the drives of `network`, in simulated time.
 LoopReport retract_from(const Plan& plan, RetractEnvelope& envelope, canopen::DriveNetwork& network) {
   std::vector<HistoryRow> rows;
-  for (int s = 0; s <= 3; ++s) rows.push_back({s, plan.base[s], targets_of(plan, s)});
+  for (int s = 0; s <= 3; ++s) rows.push_back({s, plan.base[s], targets_of(plan, s), {}});
   Plan legs;
   std::vector<HistoryWriter::Action> actions;
   std::string error;
