@@ -21,7 +21,7 @@ def traffic(tmp_path_factory):
     s = scenarios.get("helix")
     _, arrs = s.run()
     path = tmp_path_factory.mktemp("plans") / "helix6.plan"
-    plan = splan.write_plan(path, s.manipulator, arrs[:6])
+    plan = splan.write_plan(path, s.manipulator, arrs[:6], motion="stop_and_go")
     with scan.SimulatedNetwork.for_plan(plan) as net:
         runner = scan.PlanRunner(path, net.host_bus(), clock=net.clock(), record_frames=True)
         result = runner.run()

@@ -26,7 +26,7 @@ def helix(tmp_path_factory):
     s = scenarios.get("helix")
     _, arrangements = s.run()
     path = tmp_path_factory.mktemp("plan") / "helix.plan"
-    written = plan.write_plan(path, s.manipulator, arrangements[:3])
+    written = plan.write_plan(path, s.manipulator, arrangements[:3], motion="stop_and_go")
     return path, written
 
 
@@ -63,7 +63,7 @@ def test_every_drive_of_the_plan_is_found_ready(helix):
         "  vendor-ID        0x00000000\n  product code     0x53494D01\n  revision         0x00010000\n" in out
     )
     assert f"  serial number    0x{nodes[0]:08X}\n" in out
-    assert "0x00000001 (PP; profile position yes, cyclic synchronous position no)" in out
+    assert "0x00000081 (PP, CSP; profile position yes, cyclic synchronous position yes)" in out
     # The simulator's factory map, as shipped: RPDO1 = controlword only, TPDO3 off.
     assert f"RPDO1  0x{0x200 + nodes[0]:08X} yes     255   0x6040:00/16\n" in out
     assert f"TPDO3  0x{0x80000380 + nodes[0]:08X} no      1     0x6041:00/16 0x6064:00/32\n" in out

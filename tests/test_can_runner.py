@@ -22,7 +22,7 @@ def helix_plan(tmp_path_factory):
     s = scenarios.get("helix")
     _, arrs = s.run()
     path = tmp_path_factory.mktemp("plans") / "helix20.plan"
-    splan.write_plan(path, s.manipulator, arrs[:20])
+    splan.write_plan(path, s.manipulator, arrs[:20], motion="stop_and_go")  # profile position, step by step
     return path
 
 

@@ -84,8 +84,20 @@ def helix(tmp_path_factory):
     s = scenarios.get("helix")
     _, arrangements = s.run()
     path = tmp_path_factory.mktemp("plan") / "helix.plan"
-    written = plan.write_plan(path, s.manipulator, arrangements[:STEPS])
+    # Stop-and-go: these tests check what happens step by step (the controller's continuous mode
+    # has its own fault matrix in gtest ControllerCspFaults, and test_runner_continuous.py).
+    written = plan.write_plan(path, s.manipulator, arrangements[:STEPS], motion="stop_and_go")
     return path, written
+
+
+@pytest.fixture(scope="module")
+def continuous_helix(tmp_path_factory):
+    from serpentine import plan, scenarios
+
+    s = scenarios.get("helix")
+    _, arrangements = s.run()
+    path = tmp_path_factory.mktemp("plan") / "helix-continuous.plan"
+    return path, plan.write_plan(path, s.manipulator, arrangements[:STEPS])
 
 
 def completed_steps(stderr: str) -> list[int]:
@@ -521,8 +533,8 @@ def test_dry_run_writes_every_frame_in_candump_log_format(helix, tmp_path):
     assert feed == [int(column[0])] + [int(column[k]) for k in range(1, STEPS) if column[k] != column[k - 1]]
 
 
-def test_check_accepts_a_plan_and_rejects_a_malformed_one_with_line_and_field(helix, tmp_path):
-    path, _ = helix
+def test_check_accepts_a_plan_and_rejects_a_malformed_one_with_line_and_field(continuous_helix, tmp_path):
+    path, _ = continuous_helix
     ok = subprocess.run([CAN, "check", str(path)], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert "serpentine-plan 2: valid" in ok.stdout and f"steps         {STEPS}" in ok.stdout

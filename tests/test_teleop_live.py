@@ -289,6 +289,11 @@ def test_the_same_frames_and_history_as_serpentine_can_teleop(tmp_path):
     assert first is None, f"frame {first}: Python {ours[first]!r}, serpentine-can {theirs[first]!r}"
     assert len(ours) == len(theirs)
     (py_meta, py_steps), (exe_meta, exe_steps) = read_history(py_db), read_history(exe_db)
-    assert py_steps == exe_steps
+    assert py_steps.keys() == exe_steps.keys()
+    for step, row in py_steps.items():
+        theirs = exe_steps[step]
+        assert row["base_mm"] == theirs["base_mm"] and row["targets"] == theirs["targets"], step
+        # The joint angles as each face reads them off the same arrangement (to the last bits).
+        np.testing.assert_allclose(row["angles"], theirs["angles"], rtol=0, atol=1e-12)
     for key in ("session", "teleop_reach", "plan_text", "plan_sha256", "dry_run"):
         assert py_meta[key] == exe_meta[key], key

@@ -53,7 +53,7 @@ def test_the_runners_following_error_is_the_same_in_batches_of_any_size(tmp_path
     s = scenarios.get("helix")
     planner, _ = s.run()
     path = tmp_path / "helix.plan"
-    p = plan.write_plan(path, s.manipulator, planner.history[:6])
+    p = plan.write_plan(path, s.manipulator, planner.history[:6], motion="stop_and_go")
     found = []
     for batch in (1, 7, 100_000):
         monkeypatch.setattr(FollowingErrorMeter, "BATCH", batch)

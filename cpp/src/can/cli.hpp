@@ -32,7 +32,8 @@ inline constexpr int input_lost = 5;       ///< teleop: the input device or pipe
 /// failure 24); an operator stop exits 128 + the signal (129 SIGHUP, 130 SIGINT, 143 SIGTERM).
 int fault_exit_code(const canopen::Fault& fault, int signal) noexcept;
 
-/// Simulated drives at `positions` (one per axis of `plan`), for --dry-run and serpentine-can-sim.
+/// Simulated drives at `positions` (one per axis of `plan`, with profile position and cyclic synchronous
+/// position, as servo drives have), for --dry-run and serpentine-can-sim.
 std::vector<canopen::DriveConfig> simulated_drives(const Plan& plan,
                                                    const std::vector<std::int64_t>& positions);
 

@@ -219,10 +219,7 @@ struct Session {
 int open_session(const Options& o, const Plan& plan, const std::vector<std::int64_t>& positions, Session& s) {
   std::string error;
   if (!o.dry_run.empty()) {
-    std::vector<canopen::DriveConfig> drives = simulated_drives(plan, positions);
-    if (controller_config(o, &plan).motion == canopen::MotionMode::continuous)  // drives that have CSP
-      for (canopen::DriveConfig& d : drives) d.supported_modes |= canopen::operation_mode::csp_supported_bit;
-    s.network = std::make_unique<canopen::DriveNetwork>(drives);
+    s.network = std::make_unique<canopen::DriveNetwork>(simulated_drives(plan, positions));
     s.bus = std::make_unique<SimulatedBus>(*s.network);
     if (!s.log.open(o.dry_run, error)) {
       say("%s", error.c_str());

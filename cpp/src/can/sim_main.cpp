@@ -102,19 +102,11 @@ struct Options {
   Kind kind = Kind::none;
 };
 
-// The plan's drives; those of a continuous plan also have cyclic synchronous position (0x6502
-// bit 7), so that `serpentine-can run --motion continuous` streams to them.
-std::vector<canopen::DriveConfig> drives_of(const Plan& plan, const std::vector<std::int64_t>& start) {
-  std::vector<canopen::DriveConfig> drives = can::simulated_drives(plan, start);
-  if (plan.motion == PlanMotion::continuous)
-    for (canopen::DriveConfig& d : drives) d.supported_modes |= canopen::operation_mode::csp_supported_bit;
-  return drives;
-}
 
 class Simulator {
  public:
   Simulator(const Plan& plan, const Options& o, const std::vector<std::int64_t>& start)
-      : plan_(plan), o_(o), net_(drives_of(plan, start)) {
+      : plan_(plan), o_(o), net_(can::simulated_drives(plan, start)) {
     const int axes = plan.manipulator.axes();
     last_controlword_.assign(128, 0);
     set_points_.resize(static_cast<std::size_t>(axes));

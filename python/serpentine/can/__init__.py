@@ -51,7 +51,15 @@ from .logs import (
     write_asc,
     write_candump_log,
 )
-from .network import DriveConfig, DriveNetwork, DriveSimulator, HostBus, SimulatedClock, SimulatedNetwork
+from .network import (
+    CSP_DRIVE_MODES,
+    DriveConfig,
+    DriveNetwork,
+    DriveSimulator,
+    HostBus,
+    SimulatedClock,
+    SimulatedNetwork,
+)
 from .runner import (
     Controller,
     ControllerConfig,
@@ -99,6 +107,7 @@ __all__ = [
     "Timelines",
     "decode_timelines",
     "read_timelines",
+    "CSP_DRIVE_MODES",
     "DriveConfig",
     "DriveNetwork",
     "DriveSimulator",

@@ -79,8 +79,8 @@ def default_config(
     acknowledge; default 100 or 10 SYNC periods) and ``step_margin_ms`` as serpentine-can's
     options of those names. ``motion``: ``"profile"`` (stop-and-go, profile position) or
     ``"continuous"`` (set-points streamed every SYNC in cyclic synchronous position; if a drive
-    lacks CSP the whole run is profile position and a note says so), as serpentine-can's
-    ``--motion``."""
+    lacks CSP the whole run is profile position and a note says so), for a bare Controller:
+    :class:`PlanRunner` takes its ``motion`` argument or the plan's motion line instead."""
     if not (isinstance(sync_ms, int) and 1 <= sync_ms <= 1000):
         raise ValueError(f"sync_ms: expected 1 .. 1000, got {sync_ms!r}")
     if steps is not None and not (isinstance(steps, int) and steps >= 1):
@@ -236,9 +236,10 @@ class PlanRunner:
         Per node: the PDO layout and the objects its EDS lists (:func:`serpentine.can.drive_setups`);
         other nodes get the default PDOs and are probed by SDO.
     motion : {"profile", "continuous"}, optional
-        Overrides the configuration's motion mode: ``"continuous"`` streams a set-point every SYNC
-        in cyclic synchronous position (profile position for the whole run if a drive lacks it).
-        Default: the configuration's when one is given, else the plan's ``motion``.
+        How the steps run, as serpentine-can's ``--motion``: ``"continuous"`` streams a set-point
+        every SYNC in cyclic synchronous position (profile position for the whole run if a drive
+        lacks it), ``"profile"`` runs them stop-and-go. Default: the plan's ``motion`` line. It
+        replaces the configuration's motion field (that one is for a bare Controller).
     cycle_hook : callable(controller, now_ns), optional
         Called every cycle after the receive and the history's bookkeeping, just before the
         controller's tick: the executable's ``CycleHook`` (the teleop periods drive the online
@@ -277,13 +278,12 @@ class PlanRunner:
             self.plan_text = Path(plan).read_bytes().decode("utf-8")
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ValueError(f"period: expected a cycle time > 0 s, got {period!r}")
-        if motion is None and config is None:
+        if motion is None:
             motion = "continuous" if self.plan.motion == "continuous" else "profile"
         self.config = default_config() if config is None else copy.copy(config)
         if drives is not None:
             self.config.drives = list(drives)
-        if motion is not None:
-            self.config.motion = motion_mode(motion)
+        self.config.motion = motion_mode(motion)
         self.history_path = None if history is None else str(history)
         if self.history_path is not None:
             self.config.hold_after_step = True

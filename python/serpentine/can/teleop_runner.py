@@ -351,9 +351,9 @@ class TeleopRunner(PlanRunner):
             self.source = LogInput(flown.samples, self.rates.period_s)
             steps = max(flown.periods, 1)
         self.flight = _teleop._Flight(m, self.rates, None, steps)
-        start = _plan.plan_motion(m, [self.flight.arrangements[0]])
+        # The one-step plan of the start, as serpentine-can teleop writes it (its motion line plays no part).
+        start = _plan.plan_motion(m, [self.flight.arrangements[0]], motion="stop_and_go")
         config = default_config() if config is None else config
-        config.motion = _co.MotionMode.continuous
         config.online = True
         if config.sync_period_ns > round(period_ms) * 1_000_000:
             raise ValueError(
@@ -364,7 +364,7 @@ class TeleopRunner(PlanRunner):
         self.tell = tell
         self.on_period = on_period
         self.periods: TeleopPeriods | None = None
-        super().__init__(start, bus, config=config, cycle_hook=self._cycle, **kw)
+        super().__init__(start, bus, config=config, cycle_hook=self._cycle, motion="continuous", **kw)
         self.plan_path = "teleop"
 
     def _cycle(self, c, now_ns: int) -> None:

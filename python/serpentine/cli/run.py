@@ -212,7 +212,7 @@ def _cmd_run(args) -> int:
                 record_frames=args.log is not None,
                 simulated=args.simulate,
                 drives=drives,
-                motion=args.motion or ("continuous" if plan.motion == "continuous" else "profile"),
+                motion=args.motion,
             )
         except (PlanFileError, ValueError, scan.HistoryError) as exc:
             print(f"serpentine run: error: {exc}", file=sys.stderr)
