@@ -170,11 +170,13 @@ def test_pipeline_recovers_assembly_offsets_to_an_encoder_count(tmp_path):
     m = run.manipulator
     offsets = imp.assembly_offsets(m)
     assert run.ok.all()
-    # quantisation: the chip rounds to the nearest count; mid-step the drives' whole-number
-    # profiles are at slightly different fractions of their moves (a short move rounds most),
-    # so the arm is up to ~1e-4 rad from the blend of the two arrangements the feed implies
+    # quantisation: the chip rounds to the nearest count; mid-step the axes are not in
+    # proportion to the feed (whole-number positions, and in continuous motion each axis' own
+    # velocity-continuous curve between set-points: the demo's 0.035 mm joint deviation), so the
+    # arm is up to ~3e-4 rad from the blend of the two arrangements the feed implies; the mean
+    # over the run is within ~1e-4 rad of it
     half = COUNT / 2 + 1e-4
-    assert np.abs(run.angle_error - offsets).max() <= half
+    assert np.abs(run.angle_error - offsets).max() <= half + 2e-4
     np.testing.assert_allclose(run.errors().mean_angle_error, offsets, atol=half)
     # position errors as computed directly from the true offset angles, within what a half
     # count on every joint axis can move each joint point

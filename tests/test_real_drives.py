@@ -31,7 +31,8 @@ def helix(tmp_path_factory):
     s = scenarios.get("helix")
     _, arrs = s.run()
     path = tmp_path_factory.mktemp("plans") / "helix.plan"
-    splan.write_plan(path, s.manipulator, arrs)
+    # Stop-and-go: these drives (canopen LocalNode, profile position) run at a slack 50 ms SYNC.
+    splan.write_plan(path, s.manipulator, arrs, motion="stop_and_go")
     return path, splan.read_plan(path)
 
 

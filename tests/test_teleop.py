@@ -206,7 +206,9 @@ def test_serpentine_teleop_refuses_a_bad_log(tmp_path, capsys):
     path.write_text('{"t": 0, "yaw": 0, "pitch": 0, "feed": 3, "enable": true}\n')
     assert main(["teleop", "--simulate", "--input", str(path)]) == 1
     assert 'line 1: key "feed" = 3: expected a number in [-1, 1]' in capsys.readouterr().err
-    assert main(["teleop", "--input", str(path)]) == 2
+    with pytest.raises(SystemExit) as usage:  # neither --simulate nor --bus
+        main(["teleop", "--input", str(path)])
+    assert usage.value.code == 2
 
 
 def _js(value: int, kind: int, number: int) -> bytes:
@@ -276,8 +278,8 @@ def test_serpentine_teleop_flies_a_gamepad_live_until_it_is_gone(tmp_path, capsy
     code = main(["teleop", "--simulate", "--input", f"js:{fifo}", "--history", str(history)])
     unplug.join()
     captured = capsys.readouterr()
-    assert code == 0, captured.err
-    assert "the input is gone" in captured.out
+    assert code == 5, captured.err  # the input is gone: the arm halted
+    assert "input lost" in captured.err
     moves = sqlite3.connect(history).execute("SELECT COUNT(*) FROM steps").fetchone()[0] - 1
     assert moves >= 1  # it moved while the pad was there
 

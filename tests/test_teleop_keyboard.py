@@ -128,7 +128,8 @@ def test_serpentine_teleop_from_the_keyboard_through_a_pty(tmp_path):
         time.sleep(0.05)
     os.write(master, b"q")
     out, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 0, (out, bytes(screen))
+    assert proc.returncode == 143, (out, bytes(screen))  # q: quick stop, as serpentine-can teleop
+    assert b"quick stop: the operator's quick-stop button" in screen
     assert termios.tcgetattr(slave) == before  # the terminal is as it was
     assert b"space = enable" in screen  # the help is on the screen
     assert b"moves" in out and b" 0 moves" not in out

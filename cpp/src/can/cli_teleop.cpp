@@ -188,9 +188,9 @@ int command_teleop(const TeleopOptions& o) {
   if (!o.map.empty())
     map = std::make_unique<teleop::GamepadMap>(parse_map(o.map, o.input.rfind("js:", 0) == 0));
   std::unique_ptr<TeleopInput> input = TeleopInput::open(o.input, map.get(), rates.period, error);
-  if (!input) {
+  if (!input) {  // a log that cannot be read or is invalid, a device that is not there
     say("%s", error.c_str());
-    return exit_code::usage;
+    return exit_code::error;
   }
   if (input->live() && !o.dry_run.empty()) {
     say("--dry-run flies an input log (FILE.jsonl) on simulated time; %s is live",

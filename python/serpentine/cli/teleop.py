@@ -124,8 +124,8 @@ def _cmd_teleop(args) -> int:
         elif live:
             try:
                 source = teleop.DeviceSource.open(args.input)
-            except InputError as exc:
-                return fail(EXIT_USAGE, str(exc))
+            except InputError as exc:  # not there, not readable: as an input file that is not
+                return fail(EXIT_INVALID_INPUT, str(exc))
             stack.callback(source.close)
             print(
                 f"teleop: flying live from {args.input}: hold RB (enable), right stick y feeds, left stick "
@@ -185,7 +185,9 @@ def _cmd_teleop(args) -> int:
             print(line)
         if args.record is not None:
             print(f"record             {args.record} ({len(result.flown.samples)} samples)")
-        if not result.run.completed:
+        if result.end == "quick_stop":
+            print(f"serpentine teleop: quick stop: {result.why}", file=sys.stderr)
+        elif not result.run.completed:
             print(f"serpentine teleop: FAULT: {result.run.reason}", file=sys.stderr)
         elif result.end == "input_lost":
             print(f"serpentine teleop: input lost: {result.why}", file=sys.stderr)
