@@ -1835,6 +1835,14 @@ class ControllerConfig:
         Empty when usable, else what is wrong.
         """
     @property
+    def abort_connection_option(self) -> int:
+        """
+        0x6007: what a drive does when it loses our heartbeat (3: quick stop).
+        """
+    @abort_connection_option.setter
+    def abort_connection_option(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def approach_speed_fraction(self) -> float:
         """
         Of the drive limits, for the approach move.
@@ -2010,6 +2018,14 @@ class ControllerConfig:
         """
     @settle_ns.setter
     def settle_ns(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def standstill_velocity(self) -> float:
+        """
+        Counts/s: after a fault an axis stands still only when it moves at most this.
+        """
+    @standstill_velocity.setter
+    def standstill_velocity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def start_window(self) -> int:

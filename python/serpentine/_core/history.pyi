@@ -14,9 +14,9 @@ class History:
         """
         Opens (with `create`, creating) the history under an exclusive flock, checks it (quick_check, schema), sets WAL and synchronous=FULL.
         """
-    def begin_run(self, plan_path: str, plan_text: str, plan_steps: typing.SupportsInt | typing.SupportsIndex, sections: typing.SupportsInt | typing.SupportsIndex, node_ids: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], keep_start: bool = False, dry_run: bool = False) -> None:
+    def begin_run(self, plan_path: str, plan_text: str, plan_steps: typing.SupportsInt | typing.SupportsIndex, sections: typing.SupportsInt | typing.SupportsIndex, node_ids: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], keep_start: bool = False, dry_run: bool = False, session: str = '', reach: str = '') -> None:
         """
-        Writes the meta rows of a run (plan_sha256 of plan_text's UTF-8 bytes) and deletes the step rows (with keep_start, all but step 0).
+        Writes the meta rows of a run (plan_sha256 of plan_text's UTF-8 bytes) and deletes the step rows (with keep_start, all but step 0). session 'teleop' and reach (meta teleop_reach, counts per axis) mark a manual session's history, whose rows are the planner's history entries.
         """
     def delete_step(self, step: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
