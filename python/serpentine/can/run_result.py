@@ -72,6 +72,9 @@ class RunResult:
     stats : ControllerStats
     history : str or None
         The history database written, if any.
+    continuous : bool
+        The steps were streamed in cyclic synchronous position (``max_following_error`` is then the
+        controller's own check, without axis and step).
     notes : tuple of str
         What the bring-up found that is not a fault, in words: optional objects a drive lacks
         (skipped), a non-zero error register or error code, a full 0x1016 (the routine notes,
@@ -100,6 +103,7 @@ class RunResult:
     history: str | None = None
     history_error: str = ""
     notes: tuple = ()
+    continuous: bool = False
 
     @property
     def steps_completed(self) -> int:
@@ -120,7 +124,12 @@ class RunResult:
         motion = f", steps {self.motion_s:.3f} s" if self.motion_s >= 0 else ", the drives never got enabled"
         lines.append(f"duration           {self.duration_s:.3f} s (bring-up {bring_up:.3f} s{motion})")
         lines.append(f"frames             {self.frames_sent} sent, {self.frames_received} received")
-        if self.following_error_axis >= 0:
+        if self.continuous:
+            lines.append(
+                f"max following error {self.max_following_error:.0f} counts (against the set-point of the "
+                "SYNC before, cyclic synchronous position)"
+            )
+        elif self.following_error_axis >= 0:
             lines.append(
                 f"max following error {self.max_following_error:.1f} counts "
                 f"({self.max_following_error_mm:.4f} mm), axis {self.following_error_axis} "

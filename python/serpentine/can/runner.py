@@ -554,6 +554,7 @@ class PlanRunner:
             history_error=recorder.error,
             signal=self._signal,
             notes=tuple(self.notes),
+            continuous=c.continuous,
         )
 
     def sent_frames(self) -> list[tuple[int, CanFrame]]:

@@ -323,7 +323,7 @@ class TeleopResult:
         if self.completed:
             done = "halted" if self.end == "input_lost" else "completed"
             lines.append(f"teleop {done}: {self.why}; the arm rests at step {self.top}")
-        return lines + self.run.summary_lines()
+        return lines + self.run.summary_lines()[1:]  # not its step count: that of the start plan
 
 
 class TeleopRunner(PlanRunner):

@@ -128,7 +128,11 @@ def hold(view, message: str = "") -> None:
         return
     try:  # Ctrl-C may come as soon as the line is out, even before the wait
         print(message or f"view: serving {view.url}; Ctrl-C to stop", file=sys.stderr, flush=True)
-        threading.Event().wait()
+        forever = threading.Event()
+        # Woken now and then: the kernel may hand SIGINT to one of the server's threads, and the
+        # main thread runs Python's handler only once it wakes (a wait without end could miss it).
+        while not forever.wait(0.2):
+            pass
     except KeyboardInterrupt:
         pass
     finally:
