@@ -15,8 +15,6 @@ import time
 
 import numpy as np
 
-from toppra_reference import toppra_duration
-
 BITRATE = 1_000_000  # bit/s
 HEARTBEAT_PERIOD = 0.1  # s, assumed for the 19 heartbeat producers (1 data byte each)
 CANDIDATE_PERIODS = (1e-3, 2e-3, 4e-3, 5e-3, 8e-3, 10e-3, 20e-3)

@@ -285,7 +285,7 @@ def test_the_same_frames_and_history_as_serpentine_can_teleop(tmp_path):
     assert fly.result.exit_code == 0, fly.result.summary_lines()
     theirs = [r.frame for r in scan.read_log(exe_log, format="candump")]
     ours = [f for _, f in fly.runner.sent_frames()]
-    first = next((i for i, (a, b) in enumerate(zip(ours, theirs)) if a != b), None)
+    first = next((i for i, (a, b) in enumerate(zip(ours, theirs, strict=False)) if a != b), None)
     assert first is None, f"frame {first}: Python {ours[first]!r}, serpentine-can {theirs[first]!r}"
     assert len(ours) == len(theirs)
     (py_meta, py_steps), (exe_meta, exe_steps) = read_history(py_db), read_history(exe_db)
@@ -297,3 +297,25 @@ def test_the_same_frames_and_history_as_serpentine_can_teleop(tmp_path):
         np.testing.assert_allclose(row["angles"], theirs["angles"], rtol=0, atol=1e-12)
     for key in ("session", "teleop_reach", "plan_text", "plan_sha256", "dry_run"):
         assert py_meta[key] == exe_meta[key], key
+
+
+def test_serpentine_can_retract_takes_a_python_session_back(tmp_path):
+    """The history of a Python session is serpentine-can's teleop history: retract flies it back."""
+    from test_serpentine_can import CAN
+
+    if CAN is None:
+        pytest.skip("serpentine-can not found (pip install ., or set SERPENTINE_CAN_BIN_DIR)")
+    import subprocess
+
+    history = tmp_path / "h.db"
+    fly = Fly(script((0.5, 0, 0, 1.0), (1.0, 0, 1.0, 1.0)), history=history)
+    assert fly.result.exit_code == 0 and fly.result.top == fly.result.moves > 0
+    done = subprocess.run(
+        [CAN, "retract", "--history", str(history), "--dry-run", str(tmp_path / "back.log")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert f"retract completed: steps 0..{fly.result.top} done" in done.stderr
+    assert [s for (s,) in sqlite3.connect(history).execute("SELECT step FROM steps")] == [0]

@@ -2,20 +2,12 @@
 time-optimal parametrisation, the limits on every sample, and the joints' distance from the
 follow-the-leader path between the arrangements."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from serpentine import scenarios
 from serpentine.plan import plan_motion
 from serpentine.trajectory import SetpointStream, joint_path_deviation, plan_trajectory, time_parametrise
-
-_REFERENCE_PATH = Path(__file__).resolve().parents[1] / "bench" / "toppra_reference.py"
-_spec = importlib.util.spec_from_file_location("toppra_reference", _REFERENCE_PATH)
-_REFERENCE = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_REFERENCE)
 
 
 @pytest.fixture(scope="module")
@@ -26,18 +18,19 @@ def helix():
     return scenario.manipulator, planner, plan, plan_trajectory(plan)
 
 
-def toppra_duration(q, v, a) -> float:
-    """toppra's time-optimal duration along a cubic spline through the same set-points (the
-    bench's reference, bench/toppra_reference.py)."""
+def toppra_duration(plan) -> float:
+    """toppra's time-optimal duration along a cubic spline through the same set-points (the demo's
+    and the bench's reference, serpentine.demo.motion)."""
     pytest.importorskip("toppra")
-    return _REFERENCE.toppra_duration(q, v, a)
+    from serpentine.demo.motion import toppra_duration as reference
+
+    return reference(plan)
 
 
 def test_helix_is_close_to_toppra_and_never_stops(helix):
     m, planner, plan, motion = helix
     v = plan.limits.max_velocity.astype(float)
-    a = plan.limits.max_acceleration.astype(float)
-    optimum = toppra_duration(plan.target.astype(float), v, a)
+    optimum = toppra_duration(plan)
     ratio = motion.duration / optimum
     assert ratio <= 1.1, f"continuous {motion.duration:.2f} s vs toppra {optimum:.2f} s"
     assert motion.duration < plan.duration.sum() / 2.5  # stop-and-go takes 3.2 x the optimum

@@ -1,8 +1,8 @@
 #pragma once
 // The committed plan files cpp/tests/data/plan_v1.txt (format version 1, stop and go) and
-// plan_v2.txt (version 2, continuous; the same arm and arrangements), for the plan-file tests. CMake names the
-// data folder (SERPENTINE_TEST_DATA): __FILE__ may be relative (a compiler cache rewrites
-// paths), and ctest runs the binaries from another folder.
+// plan_v2.txt (version 2, continuous; the same arm and arrangements), for the plan-file tests. CMake names
+// the data folder (SERPENTINE_TEST_DATA): __FILE__ may be relative (a compiler cache rewrites paths), and
+// ctest runs the binaries from another folder.
 
 #include <filesystem>
 #include <fstream>
@@ -13,7 +13,8 @@
 namespace serpentine::test {
 
 inline std::string plan_fixture_path(int version) {
-  return (std::filesystem::path(SERPENTINE_TEST_DATA) / ("plan_v" + std::to_string(version) + ".txt")).string();
+  return (std::filesystem::path(SERPENTINE_TEST_DATA) / ("plan_v" + std::to_string(version) + ".txt"))
+      .string();
 }
 
 inline std::string plan_fixture_text(int version) {

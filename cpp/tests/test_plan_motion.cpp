@@ -60,7 +60,8 @@ std::string replace_line(const std::string& text, int number, const std::string&
 // Step line `step` with its time_s (the third word) replaced.
 std::string with_time(const std::string& text, int step, const std::string& time) {
   const int number = line_of(text, "columns = ") + 1 + step;
-  std::vector<std::string> words = detail::plan_text::split(lines_of(text)[static_cast<std::size_t>(number - 1)]);
+  std::vector<std::string> words =
+      detail::plan_text::split(lines_of(text)[static_cast<std::size_t>(number - 1)]);
   words[2] = time;
   std::string line;
   for (const std::string& w : words) line += (line.empty() ? "" : " ") + w;
@@ -129,8 +130,8 @@ TEST(PlanMotion, TheCommittedVersion2FixtureReadsAndWritesBackUnchanged) {
 TEST(PlanMotion, ContinuousTimesAreTheWholePlanTrajectoryWhenTheWindowHoldsIt) {
   const Plan plan = continuous_plan(options(0.001, 64));
   Eigen::MatrixXd setpoints = plan.target.transpose().cast<double>();
-  const Trajectory whole = time_parametrise(plan.limits.max_velocity, plan.limits.max_acceleration, setpoints,
-                                            options(0.001));
+  const Trajectory whole =
+      time_parametrise(plan.limits.max_velocity, plan.limits.max_acceleration, setpoints, options(0.001));
   EXPECT_NEAR(plan.motion_duration, whole.duration, 1e-9);
   EXPECT_EQ(plan.time[0], 0.0);
   for (int s = 1; s < plan.steps(); ++s) {
@@ -213,7 +214,8 @@ TEST(PlanMotion, TimesOffByMoreThanAPeriodAreRefusedNamingLineAndColumn) {
   // Within a period is the same motion.
   EXPECT_TRUE(read(with_time(text, 3, detail::plan_text::format_fixed6(plan.time[3] + 0.009))).ok());
   const int d = line_of(text, "motion_duration_s");
-  e = read(replace_line(text, d, "motion_duration_s = " + detail::plan_text::format_fixed6(plan.motion_duration - 0.02)));
+  e = read(replace_line(
+      text, d, "motion_duration_s = " + detail::plan_text::format_fixed6(plan.motion_duration - 0.02)));
   EXPECT_EQ(e.line, d) << e.what();
   EXPECT_EQ(e.field, "motion_duration_s");
   // A changed parameter changes the motion: the times no longer agree.

@@ -8,10 +8,11 @@
 // joint limits, base on the rail), the targets against the arrangement, the profiles against the
 // step's duration, and (version 2) the motion: its parameters, and every step's time_s and the
 // motion_duration_s against the times plan_timing.hpp computes (within one SYNC period for a
-// continuous motion, 1 us for stop and go). Version 1 files read as stop-and-go plans. Bounds: at most max_sections sections, node ids 1..127 (a plan is for
-// drives on one bus), at most max_plan_steps steps; storage grows with the step lines read. Text
-// from the file in a message is an excerpt() (escaped, cut). Reading allocates (it is setup
-// code); the plan it fills holds every step in fixed arrays for the control loop.
+// continuous motion, 1 us for stop and go). Version 1 files read as stop-and-go plans. Bounds: at most
+// max_sections sections, node ids 1..127 (a plan is for drives on one bus), at most max_plan_steps steps;
+// storage grows with the step lines read. Text from the file in a message is an excerpt() (escaped, cut).
+// Reading allocates (it is setup code); the plan it fills holds every step in fixed arrays for the control
+// loop.
 
 #include <algorithm>
 #include <fstream>
@@ -588,14 +589,15 @@ class Reader {
       plan_.motion_duration = expected.duration;
       return true;
     }
-    const char* how = plan_.motion == PlanMotion::continuous
-                          ? " s (the continuous motion through the steps' targets), more than one sync_period_s apart"
-                          : " s (the durations summed), more than 1e-6 s apart";
+    const char* how =
+        plan_.motion == PlanMotion::continuous
+            ? " s (the continuous motion through the steps' targets), more than one sync_period_s apart"
+            : " s (the durations summed), more than 1e-6 s apart";
     for (int s = 0; s < plan_.steps(); ++s)
       if (!(std::abs(plan_.time[s] - expected.time[s]) <= tolerance))
         return fail(step_lines_[static_cast<std::size_t>(s)], "time_s",
-                    format_fixed6(plan_.time[s]) + " but the motion passes step " + std::to_string(s) + " at " +
-                        format_fixed6(expected.time[s]) + how);
+                    format_fixed6(plan_.time[s]) + " but the motion passes step " + std::to_string(s) +
+                        " at " + format_fixed6(expected.time[s]) + how);
     if (!(std::abs(plan_.motion_duration - expected.duration) <= tolerance))
       return fail(duration_line_, "motion_duration_s",
                   format_fixed6(plan_.motion_duration) + " but the motion ends at " +

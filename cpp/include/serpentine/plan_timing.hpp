@@ -70,8 +70,8 @@ inline PlanTiming continuous_timing(const DriveLimits& limits, const CountMatrix
     while (passed < steps && waypoint[passed] == 0) out.time[passed++] = 0;  // repeats of the start
     if (passed == steps && stream.idle()) break;
     if (n == most_periods)
-      throw std::invalid_argument("the continuous motion does not end within " + std::to_string(most_periods) +
-                                  " periods");
+      throw std::invalid_argument("the continuous motion does not end within " +
+                                  std::to_string(most_periods) + " periods");
     stream.next(position, velocity);
     const int reached = pushed - stream.pending();
     while (passed < steps && waypoint[passed] <= reached) out.time[passed++] = stream.time();

@@ -135,7 +135,8 @@ ControllerConfig controller_config(const Options& o, const Plan* plan = nullptr)
       {o.sync_ms, o.heartbeat_ms, o.sdo_timeout_ms, o.pdo_timeout_ms, o.step_margin_ms, o.tx_deadline_ms});
   c.approach_start = o.approach;
   c.last_step = o.steps > 0 ? static_cast<int>(o.steps - 1) : -1;
-  const bool continuous = o.motion.empty() ? plan && plan->motion == PlanMotion::continuous : o.motion == "continuous";
+  const bool continuous =
+      o.motion.empty() ? plan && plan->motion == PlanMotion::continuous : o.motion == "continuous";
   if (o.command == "run" && continuous) c.motion = canopen::MotionMode::continuous;
   return c;
 }

@@ -102,7 +102,6 @@ struct Options {
   Kind kind = Kind::none;
 };
 
-
 class Simulator {
  public:
   Simulator(const Plan& plan, const Options& o, const std::vector<std::int64_t>& start)

@@ -308,17 +308,19 @@ void bind_motion(py::module_& m) {
             limits_from(model, max_velocity, max_acceleration, min_position, max_position, end_tolerance);
         if (target.cols() != model.axes() || target.rows() != duration.size())
           throw py::value_error("target: expected " + std::to_string(duration.size()) + " x " +
-                                std::to_string(model.axes()) + ", got " + std::to_string(target.rows()) + " x " +
-                                std::to_string(target.cols()));
+                                std::to_string(model.axes()) + ", got " + std::to_string(target.rows()) +
+                                " x " + std::to_string(target.cols()));
         plan.target = target;
         plan.duration = duration;
-        const PlanError error = set_plan_motion(plan, motion_of(motion), stream_of(period, grid, margin, capacity));
+        const PlanError error =
+            set_plan_motion(plan, motion_of(motion), stream_of(period, grid, margin, capacity));
         if (!error.ok()) throw py::value_error(error.field + ": " + error.message);
         return py::make_tuple(plan.time, plan.motion_duration);
       },
       py::arg("model"), py::arg("max_velocity"), py::arg("max_acceleration"), py::arg("min_position"),
-      py::arg("max_position"), py::arg("end_tolerance"), py::arg("target"), py::arg("duration"), py::arg("motion"),
-      py::arg("period") = 0.01, py::arg("grid") = 16, py::arg("margin") = 0.97, py::arg("capacity") = 64,
+      py::arg("max_position"), py::arg("end_tolerance"), py::arg("target"), py::arg("duration"),
+      py::arg("motion"), py::arg("period") = 0.01, py::arg("grid") = 16, py::arg("margin") = 0.97,
+      py::arg("capacity") = 64,
       "When the plan's motion passes every step (plan_timing.hpp): (time s (M,), motion duration s).\n"
       "Raises ValueError naming a parameter no plan file takes ('sync_period_s: ...').");
 

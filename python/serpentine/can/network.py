@@ -38,7 +38,13 @@ from .frames import CanFrame, UnsupportedFrame, from_message, to_message
 
 __all__ = [
     "CSP_DRIVE_MODES",
-    "DriveConfig", "DriveNetwork", "DriveSimulator", "SimulatedNetwork", "SimulatedClock", "HostBus"]
+    "DriveConfig",
+    "DriveNetwork",
+    "DriveSimulator",
+    "SimulatedNetwork",
+    "SimulatedClock",
+    "HostBus",
+]
 
 DriveConfig = _co.DriveConfig
 DriveNetwork = _co.DriveNetwork
