@@ -319,3 +319,50 @@ def test_serpentine_can_retract_takes_a_python_session_back(tmp_path):
     assert done.returncode == 0, done.stderr
     assert f"retract completed: steps 0..{fly.result.top} done" in done.stderr
     assert [s for (s,) in sqlite3.connect(history).execute("SELECT step FROM steps")] == [0]
+
+
+def test_an_empty_log_is_refused(tmp_path, capsys):
+    path = tmp_path / "empty.jsonl"
+    path.write_text("")
+    assert main(["teleop", "--simulate", "--input", str(path)]) == 1  # as serpentine-can teleop
+    assert "holds no sample" in capsys.readouterr().err
+
+
+def test_a_session_takes_over_a_history_that_holds_only_its_start(tmp_path):
+    history = tmp_path / "h.db"
+    assert Fly(script((0.3, 0, 0, 1.0, False)), history=history).result.moves == 0  # row 0 only
+    log = script((0.5, 0, 0, 1.0))
+    again = Fly(log, history=history).result
+    moves = len(teleop.replay(Manipulator.prototype(), log).arrangements) - 1
+    assert again.exit_code == 0 and again.moves == moves > 0
+    assert [s for (s,) in sqlite3.connect(history).execute("SELECT step FROM steps")] == list(
+        range(moves + 1)
+    )
+    # A dry run's history is not the arm's: a session on real drives refuses it before it moves.
+    start = tmp_path / "start.db"
+    Fly(script((0.3, 0, 0, 1.0, False)), history=start)
+    m = Manipulator.prototype()
+    network = scan.SimulatedNetwork.for_manipulator(m, supported_modes=scan.CSP_DRIVE_MODES)
+    try:
+        runner = TeleopRunner(
+            m,
+            network.host_bus(),
+            script((0.3, 0, 0, 1.0)),
+            clock=network.clock(),
+            history=start,
+            handle_signals=False,
+        )
+        with pytest.raises(scan.HistoryError, match="was written by a dry run"):
+            runner.run()
+    finally:
+        network.close()
+    assert [s for (s,) in sqlite3.connect(start).execute("SELECT step FROM steps")] == [0]  # kept
+
+
+def test_an_error_in_the_operators_loop_quick_stops_the_arm_and_is_raised():
+    def on_period(result, arrangement, command):
+        if result.time > 0.5:
+            raise RuntimeError("a bug in the status display")
+
+    with pytest.raises(RuntimeError, match="a bug in the status display"):
+        Fly(script((2.0, 0, 0, 1.0)), on_period=on_period)

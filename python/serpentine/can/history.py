@@ -110,12 +110,21 @@ class History:
     # -- writing -----------------------------------------------------------------------------------
 
     def begin_run(
-        self, plan, plan_path: str, plan_text: str, dry_run: bool = False, *, session: str = "", reach=None
+        self,
+        plan,
+        plan_path: str,
+        plan_text: str,
+        dry_run: bool = False,
+        *,
+        session: str = "",
+        reach=None,
+        keep_start: bool = False,
     ) -> None:
-        """Starts a run: deletes every step row and writes the meta rows of this plan (``dry_run``:
-        the steps will be simulated ones, meta dry_run = '1'). A manual session passes
-        ``session="teleop"`` and ``reach`` (counts per axis the arm may stand past the last row,
-        meta teleop_reach): its rows are the planner's history entries, which retract flies back."""
+        """Starts a run: deletes every step row (``keep_start``: all but step 0) and writes the meta
+        rows of this plan (``dry_run``: the steps will be simulated ones, meta dry_run = '1'). A
+        manual session passes ``session="teleop"`` and ``reach`` (counts per axis the arm may stand
+        past the last row, meta teleop_reach): its rows are the planner's history entries, which
+        retract flies back."""
         with _failures():
             self._h.begin_run(
                 str(plan_path),
@@ -123,7 +132,7 @@ class History:
                 int(plan.steps),
                 int(plan.manipulator.sections),
                 [int(n) for n in plan.node_ids],
-                keep_start=False,
+                keep_start=keep_start,
                 dry_run=dry_run,
                 session=session,
                 reach="" if reach is None else " ".join(str(int(v)) for v in reach),

@@ -334,12 +334,17 @@ class PlanRunner:
         self._t0 = now
         if self.history_path is not None:
             history = self._open_history()
-        recorder = self._recorder(history, now)
+        try:
+            recorder = self._recorder(history, now)
+        except BaseException:
+            if history is not None:
+                history.close()
+            raise
         deadline = now
         simulated = getattr(self.clock, "simulated", False)
-        c.start(now)
         restore = self._catch_signals()
         try:
+            c.start(now)
             while True:
                 if self.on_cycle is not None:
                     self.on_cycle(now)

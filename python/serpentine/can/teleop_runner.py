@@ -28,6 +28,7 @@ count.
 
 from __future__ import annotations
 
+import copy
 import math
 import queue
 import threading
@@ -40,6 +41,7 @@ import numpy as np
 from .. import plan as _plan
 from .. import teleop as _teleop
 from .._core import canopen as _co
+from ..errors import InputError
 from .history import History, HistoryError
 from .runner import PlanRunner, RunResult, default_config
 
@@ -157,7 +159,7 @@ class TeleopRecorder:
                 k = self.recorded + 1
                 try:
                     self._apply(k, unix, (now_ns - self.t0_ns) * 1e-9)
-                except HistoryError as exc:
+                except Exception as exc:  # noqa: BLE001 - the loop waits on this thread: never die silent
                     with self._done:
                         self.error, self.failed = str(exc), True
                         self._done.notify_all()
@@ -194,13 +196,18 @@ class TeleopRecorder:
     def _say(self, words: str, entry: int, result, repeats: int) -> None:
         if repeats > 1:
             words += f" ({repeats} periods)"
+        # Telling and logging an event are best effort, as in the executable: a closed stdout or an
+        # event row that cannot be written must not stop the rows the arm's position depends on.
         if self.tell is not None:
-            self.tell(f"teleop: t = {result.time:.3f} s at step {entry}: {words}")
+            try:
+                self.tell(f"teleop: t = {result.time:.3f} s at step {entry}: {words}")
+            except (OSError, ValueError):
+                pass
         if self.history is not None and not self.failed:
             try:
                 self.history.log_event(f"teleop_{result.event}", entry, words)
-            except HistoryError as exc:
-                self.error, self.failed = str(exc), True
+            except HistoryError:
+                pass
 
 
 class TeleopPeriods:
@@ -214,11 +221,20 @@ class TeleopPeriods:
         self.end: str | None = None  # 'log_ended', 'input_lost', 'quick_stop'
         self.periods = self.moves = self.refused = self.late = 0
         self.halted = self.pending = False
+        self.error: Exception | None = None  # what ended the periods with end 'error'
         self._next_ns: int | None = None
 
     def __call__(self, c, now_ns: int) -> None:
         if self.end is not None or not c.streaming:
             return
+        try:
+            self._cycle(c, now_ns)
+        except Exception as exc:  # noqa: BLE001 - raised again once the drives are stopped
+            self.error = exc
+            self.end = "error"
+            c.request_quick_stop(now_ns, f"teleop: {type(exc).__name__}: {exc}")
+
+    def _cycle(self, c, now_ns: int) -> None:
         if self.pending:  # the stream was full: the waypoint goes when there is room
             self._push(c)
         if self._next_ns is None:  # the first period starts when the drives stream
@@ -252,7 +268,10 @@ class TeleopPeriods:
         if r.event == "refused":
             self.refused += 1
         if self.on_period is not None:
-            self.on_period(r, self.flight.arrangements[-1], command)
+            try:
+                self.on_period(r, self.flight.arrangements[-1], command)
+            except OSError:  # a status line that cannot be drawn (a closed terminal) flies on
+                pass
         if r.event == "quick_stop":
             c.request_quick_stop(now_ns, "the operator's quick-stop button")
             self.end = "quick_stop"
@@ -348,12 +367,14 @@ class TeleopRunner(PlanRunner):
             steps = max_steps
         else:
             flown = _teleop.replay(m, source, rates=self.rates)  # replay's arithmetic picks the samples
+            if not flown.samples:
+                raise InputError(f"{source}: the input log holds no sample: nothing to fly")
             self.source = LogInput(flown.samples, self.rates.period_s)
             steps = max(flown.periods, 1)
         self.flight = _teleop._Flight(m, self.rates, None, steps)
         # The one-step plan of the start, as serpentine-can teleop writes it (its motion line plays no part).
         start = _plan.plan_motion(m, [self.flight.arrangements[0]], motion="stop_and_go")
-        config = default_config() if config is None else config
+        config = default_config() if config is None else copy.copy(config)
         config.online = True
         if config.sync_period_ns > round(period_ms) * 1_000_000:
             raise ValueError(
@@ -371,6 +392,7 @@ class TeleopRunner(PlanRunner):
         self.periods(c, now_ns)
 
     def _begin_run(self, history: History) -> None:
+        keep_start = self._check_start(history)
         lookahead = self.config.lookahead
         limits = _plan.drive_limits(self.manipulator)  # the executor's and the start plan's
         # teleop_reach (cpp/src/can/teleop_history.cpp): per axis (lookahead + 1) x one period at the
@@ -379,11 +401,44 @@ class TeleopRunner(PlanRunner):
             math.ceil(v * self.rates.period_s) * (lookahead + 1) for v in np.asarray(limits.max_velocity)
         ]
         history.begin_run(
-            self.plan, self.plan_path, self.plan_text, dry_run=self.simulated, session="teleop", reach=reach
+            self.plan,
+            self.plan_path,
+            self.plan_text,
+            dry_run=self.simulated,
+            session="teleop",
+            reach=reach,
+            keep_start=keep_start,
         )
         bus = getattr(self.bus, "channel_info", None) or type(self.bus).__name__
         kind = "live input" if self.source.live else "input log"
         history.log_event("teleop", -1, f"{kind} on {bus}")
+
+    def _check_start(self, history: History) -> bool:
+        """A history that holds only a start (PlanRunner refuses more) is taken over as
+        serpentine-can teleop takes it: written by the same kind of run, and its start where this
+        session starts (the straight arm at base 0; the bring-up then checks the drives are
+        there). True: keep its row 0."""
+        rows = history.rows()
+        if not rows:
+            return False
+        where = f"history '{self.history_path}'"
+        if history.dry_run() != self.simulated:
+            raise HistoryError(
+                f"{where} "
+                + (
+                    "was written by a dry run (its steps are simulated, not where the arm is)"
+                    if history.dry_run()
+                    else "records the arm's real steps: a simulated session does not write into it"
+                )
+                + ": use another history file"
+            )
+        start = rows[0]
+        if not np.array_equal(np.asarray(start.targets), np.asarray(self.flight.executor.targets)):
+            raise HistoryError(
+                f"{where} starts the arm bent or advanced (base {start.base_mm:.3f} mm): a manual session "
+                "starts from the straight arm at base 0; retract it or use another history file"
+            )
+        return True
 
     def _recorder(self, history: History | None, now: int):
         recorder = TeleopRecorder(history, self.plan.node_ids, now, self.tell)
@@ -416,6 +471,8 @@ class TeleopRunner(PlanRunner):
     def run(self) -> TeleopResult:
         result = super().run()
         p = self.periods
+        if p.error is not None:  # the arm was quick-stopped; the caller sees what went wrong
+            raise p.error
         return TeleopResult(
             result,
             p.end,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 
 from .types import EXIT_BUS_UNAVAILABLE, EXIT_INVALID_INPUT, EXIT_USAGE
@@ -94,6 +95,7 @@ def _cmd_teleop(args) -> int:
     from ..can.teleop_runner import TeleopRunner
     from ..errors import InputError
     from ..manipulator import Manipulator
+    from ..plan import PlanFileError
 
     def fail(code: int, words: str) -> int:
         print(f"serpentine teleop: error: {words}", file=sys.stderr)
@@ -109,10 +111,15 @@ def _cmd_teleop(args) -> int:
         )
     live = args.input.startswith(("js:", "evdev:")) or args.input == "keyboard"
     try:
-        m = Manipulator.prototype() if args.manipulator is None else Manipulator.from_toml(args.manipulator)
+        if args.manipulator is not None:
+            m = Manipulator.from_toml(args.manipulator)
+        else:  # the history's arm (as serpentine-can teleop), else the prototype
+            m = _history_manipulator(args.history) or Manipulator.prototype()
+    except (scan.HistoryError, PlanFileError) as exc:
+        return fail(EXIT_INVALID_INPUT, str(exc))
     except (OSError, ValueError) as exc:
         return fail(EXIT_INVALID_INPUT, f"--manipulator: {exc}")
-    rates = teleop.Rates(args.period_ms / 1000.0, args.tip_speed, args.turn_rate, args.aim_rate)
+    rates = teleop.Rates(args.period_ms * 1e-3, args.tip_speed, args.turn_rate, args.aim_rate)
     with contextlib.ExitStack() as stack:
         if args.input == "keyboard":
             try:
@@ -192,6 +199,21 @@ def _cmd_teleop(args) -> int:
         elif result.end == "input_lost":
             print(f"serpentine teleop: input lost: {result.why}", file=sys.stderr)
         return result.exit_code
+
+
+def _history_manipulator(path):
+    """The manipulator of the plan an existing history holds, or None (no history, or a new one)."""
+    from ..can import History
+    from ..plan import parse_plan
+
+    if path is None or not os.path.exists(path):
+        return None
+    history = History(path, create=False)
+    try:
+        text = history.meta("plan_text")
+    finally:
+        history.close()
+    return parse_plan(text, source=f"history {path}: its plan").manipulator if text else None
 
 
 class _Status:

@@ -65,8 +65,9 @@ class Rates:
         return _core.TeleopRates(
             period=self.period_s,
             tip_speed=self.tip_speed_mm_s,
-            turn_rate=math.radians(self.turn_rate_deg_s),
-            aim_rate=math.radians(self.aim_rate_deg_s),
+            # deg * pi / 180 as serpentine-can teleop computes it (math.radians can differ by a bit)
+            turn_rate=self.turn_rate_deg_s * math.pi / 180.0,
+            aim_rate=self.aim_rate_deg_s * math.pi / 180.0,
         )
 
 
