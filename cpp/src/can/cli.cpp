@@ -34,9 +34,10 @@ constexpr AddCommands commands[] = {
 };
 
 constexpr const char* description =
-    R"(Runs a serpentine motion plan (serpentine-plan 1) on the CiA 402 drives of the arm, in profile
-position mode, recording every completed step in an SQLite history that `retract` replays
-backwards to the start.)";
+    R"(Runs a serpentine motion plan (serpentine-plan 1 or 2) on the CiA 402 drives of the arm, streamed
+in cyclic synchronous position or stop-and-go in profile position as the plan says, or flies the
+operator's commands live (teleop), recording every completed step in an SQLite history that
+`retract` replays backwards to the start.)";
 
 constexpr const char* exit_codes = R"(exit codes:
   0 done    1 invalid plan, history or setup    2 usage    3 bus unavailable

@@ -55,7 +55,7 @@ int command_check(const std::string& path) {
 void add_check_command(CLI::App& app, Command& chosen) {
   CLI::App* check = app.add_subcommand("check", "validate a plan and summarise it (exit 0 or 1)");
   auto path = std::make_shared<std::string>();
-  check->add_option("PLAN", *path, "the plan file (serpentine-plan 1)")->type_name("")->required();
+  check->add_option("PLAN", *path, "the plan file (serpentine-plan 1 or 2)")->type_name("")->required();
   check->callback([&chosen, path] { chosen = [path] { return command_check(*path); }; });
 }
 

@@ -422,7 +422,7 @@ void add_run_commands(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<Options>();
   CLI::App* run = app.add_subcommand(
       "run", "run PLAN on the drives, recording every completed step in the history (--history)");
-  run->add_option("PLAN", o->plan, "the plan file (serpentine-plan 1)")->type_name("")->required();
+  run->add_option("PLAN", o->plan, "the plan file (serpentine-plan 1 or 2)")->type_name("")->required();
   run->add_option("--history", o->history,
                   "the SQLite history (created if missing; one that holds steps beyond the start is "
                   "refused: retract it first; a damaged one is refused before moving). One process at a "

@@ -30,8 +30,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "run",
         help="execute a motion plan on CiA 402 drives (simulated, or through a python-can bus)",
-        description="Execute a plan file (serpentine-plan 1) on the arm's CiA 402 drives in profile position "
-        "mode, with the controller of serpentine-can. --simulate: simulated drives in this process; --bus: "
+        description="Execute a plan file on the arm's CiA 402 drives as its motion line says (continuous: "
+        "cyclic synchronous position; stop-and-go: profile position), with the controller of serpentine-can. "
+        "--simulate: simulated drives in this process; --bus: "
         "real drives through python-can. Exit 0 when every step is done, 10 + the fault class after a fault.",
     )
     p.add_argument(
