@@ -1,5 +1,6 @@
 """Where the plan runner records completed steps: nowhere (:class:`ImmediateRecorder`) or in the
-SQLite history, from a thread of its own (:class:`HistoryRecorder`), as the executable does."""
+SQLite history, from a thread of its own (:class:`HistoryRecorder`, on :class:`ThreadedRecorder`
+as the teleop history is), as the executable does."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import time
 
 from .history import History, HistoryError
 
-__all__ = ["ImmediateRecorder", "HistoryRecorder"]
+__all__ = ["ImmediateRecorder", "ThreadedRecorder", "HistoryRecorder"]
 
 
 class ImmediateRecorder:
@@ -30,42 +31,51 @@ class ImmediateRecorder:
         pass
 
 
-class HistoryRecorder:
-    """Commits step rows in its own thread, as the executable's HistoryWriter does; the loop
-    learns of durable rows through ``recorded`` and holds the next step until then."""
+class ThreadedRecorder:
+    """A recorder whose rows are written by a thread of its own, as the executable's writers: the
+    loop queues work (``_put``) and learns of durable rows through ``recorded``; ``wait_for`` holds
+    it until a row is durable or the writing failed (``failed``, ``error``). Subclasses write in
+    ``_handle(item)``, setting attributes before calling ``__init__`` (which starts the thread)."""
 
-    def __init__(self, history: History, plan, t0_ns: int):
-        self.history, self.plan, self.t0_ns = history, plan, t0_ns
+    thread_name = "serpentine-history"
+
+    def __init__(self):
         self.recorded = -1
         self.failed = False
         self.error = ""
         self._queue: queue.Queue = queue.Queue()
         self._done = threading.Condition()
-        self._thread = threading.Thread(target=self._main, name="serpentine-history", daemon=True)
+        self._thread = threading.Thread(target=self._main, name=self.thread_name, daemon=True)
         self._thread.start()
 
-    def submit(self, step: int, now_ns: int) -> None:
-        self._queue.put((step, now_ns, time.time()))
+    def _put(self, item) -> None:
+        self._queue.put(item)
 
     def _main(self) -> None:
         while True:
             item = self._queue.get()
             if item is None:
+                self._closing()
                 return
-            step, now_ns, unix = item
-            if self.failed:
-                continue
             try:
-                self.history.insert_step(self.plan, step, unix, (now_ns - self.t0_ns) * 1e-9)
-            except HistoryError as exc:
+                self._handle(item)
+            except Exception as exc:  # noqa: BLE001 - the loop may be waiting: fail aloud, never die silent
                 with self._done:
-                    self.error = str(exc)
+                    self.error = str(exc) if isinstance(exc, HistoryError) else f"{type(exc).__name__}: {exc}"
                     self.failed = True
                     self._done.notify_all()
-                continue
-            with self._done:
-                self.recorded = step
-                self._done.notify_all()
+
+    def _handle(self, item) -> None:
+        raise NotImplementedError
+
+    def _closing(self) -> None:
+        """Called in the thread once everything queued is done."""
+
+    def _mark(self, step: int) -> None:
+        """Rows up to ``step`` are durable."""
+        with self._done:
+            self.recorded = step
+            self._done.notify_all()
 
     def wait_for(self, step: int) -> None:
         with self._done:
@@ -74,3 +84,22 @@ class HistoryRecorder:
     def finish(self) -> None:
         self._queue.put(None)
         self._thread.join()
+
+
+class HistoryRecorder(ThreadedRecorder):
+    """Commits a plan's step rows, as the executable's HistoryWriter does; the loop holds the
+    next step until its row is durable."""
+
+    def __init__(self, history: History, plan, t0_ns: int):
+        self.history, self.plan, self.t0_ns = history, plan, t0_ns
+        super().__init__()
+
+    def submit(self, step: int, now_ns: int) -> None:
+        self._put((step, now_ns, time.time()))
+
+    def _handle(self, item) -> None:
+        step, now_ns, unix = item
+        if self.failed:
+            return
+        self.history.insert_step(self.plan, step, unix, (now_ns - self.t0_ns) * 1e-9)
+        self._mark(step)

@@ -30,8 +30,6 @@ from __future__ import annotations
 
 import copy
 import math
-import queue
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -43,6 +41,7 @@ from .. import teleop as _teleop
 from .._core import canopen as _co
 from ..errors import InputError
 from .history import History, HistoryError
+from .recorders import ThreadedRecorder
 from .runner import PlanRunner, RunResult, default_config
 
 __all__ = ["LogInput", "LiveInput", "TeleopRecorder", "TeleopPeriods", "TeleopRunner", "TeleopResult"]
@@ -103,25 +102,21 @@ class _Waypoint:
     targets: np.ndarray  # counts per axis
 
 
-class TeleopRecorder:
+class TeleopRecorder(ThreadedRecorder):
     """The history of a session, written by a thread of its own as the executable's
     TeleopHistoryWriter: waypoint k passed inserts the row of its entry (an advance or aim) or
     deletes the rows above it (a retract); the operator's events are told (``tell(line)``) and
     logged. ``history`` None: no rows, the events are still told."""
 
+    thread_name = "serpentine-teleop-history"
+
     def __init__(self, history: History | None, node_ids, t0_ns: int, tell: Callable[[str], None] | None):
         self.history, self.node_ids, self.t0_ns, self.tell = history, np.asarray(node_ids), t0_ns, tell
         self.waypoints: dict[int, _Waypoint] = {}
-        self.recorded = -1
         self.top = -1  # the planner history entry durable at the top of the rows
-        self.failed = False
-        self.error = ""
         self._last = None  # (words, entry, result) of the last event told, and its repeats
         self._repeats = 0
-        self._queue: queue.Queue = queue.Queue()
-        self._done = threading.Condition()
-        self._thread = threading.Thread(target=self._main, name="serpentine-teleop-history", daemon=True)
-        self._thread.start()
+        super().__init__()
 
     def set_waypoint(self, k: int, entry: int, arrangement, targets) -> None:
         """Waypoint k (set before it is pushed; a duplicate push is overwritten by the next)."""
@@ -130,43 +125,25 @@ class TeleopRecorder:
 
     # the loop's side (PlanRunner's recorder interface)
     def submit(self, step: int, now_ns: int) -> None:
-        self._queue.put(("step", step, now_ns, time.time()))
+        self._put(("step", step, now_ns, time.time()))
 
     def event(self, result, entry: int) -> None:
-        self._queue.put(("event", result, entry))
-
-    def wait_for(self, step: int) -> None:
-        with self._done:
-            self._done.wait_for(lambda: self.recorded >= step or self.failed)
-
-    def finish(self) -> None:
-        self._queue.put(None)
-        self._thread.join()
+        self._put(("event", result, entry))
 
     # the thread
-    def _main(self) -> None:
-        while True:
-            item = self._queue.get()
-            if item is None:
-                if self._repeats > 1:
-                    self._say(*self._last, self._repeats)
-                return
-            if item[0] == "event":
-                self._event(item[1], item[2])
-                continue
-            _, step, now_ns, unix = item
-            while self.recorded < step and not self.failed:
-                k = self.recorded + 1
-                try:
-                    self._apply(k, unix, (now_ns - self.t0_ns) * 1e-9)
-                except Exception as exc:  # noqa: BLE001 - the loop waits on this thread: never die silent
-                    with self._done:
-                        self.error, self.failed = str(exc), True
-                        self._done.notify_all()
-                    break
-                with self._done:
-                    self.recorded = k
-                    self._done.notify_all()
+    def _handle(self, item) -> None:
+        if item[0] == "event":
+            self._event(item[1], item[2])
+            return
+        _, step, now_ns, unix = item
+        while self.recorded < step and not self.failed:
+            k = self.recorded + 1
+            self._apply(k, unix, (now_ns - self.t0_ns) * 1e-9)
+            self._mark(k)
+
+    def _closing(self) -> None:
+        if self._repeats > 1:
+            self._say(*self._last, self._repeats)
 
     def _apply(self, k: int, unix: float, elapsed: float) -> None:
         """Waypoint k reached. An entry more than one above the top follows pushes the stream found
