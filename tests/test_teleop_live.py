@@ -366,3 +366,13 @@ def test_an_error_in_the_operators_loop_quick_stops_the_arm_and_is_raised():
 
     with pytest.raises(RuntimeError, match="a bug in the status display"):
         Fly(script((2.0, 0, 0, 1.0)), on_period=on_period)
+
+
+def test_the_step_limit_ends_the_session_at_rest(tmp_path):
+    history = tmp_path / "h.db"
+    r = Fly(script((1.0, 0, 0, 1.0)), history=history, max_steps=5).result
+    assert r.end == "step_limit" and r.exit_code == 0 and r.moves == 5
+    assert "step limit" in r.why
+    assert [s for (s,) in sqlite3.connect(history).execute("SELECT step FROM steps")] == list(range(6))
+    with pytest.raises(ValueError, match="max_steps: expected a whole number >= 1"):
+        Fly(script((0.1, 0, 0, 1.0)), max_steps=0)

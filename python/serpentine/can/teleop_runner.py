@@ -191,11 +191,14 @@ class TeleopPeriods:
     """The operator's periods inside the runner's loop (its ``cycle_hook``): once the controller
     streams, one period every ``period_ns`` on absolute deadlines; see the module's table."""
 
-    def __init__(self, flight, source, recorder: TeleopRecorder, period_ns: int, on_period=None):
+    def __init__(
+        self, flight, source, recorder: TeleopRecorder, period_ns: int, on_period=None, max_steps=100_000
+    ):
         self.flight, self.source, self.recorder = flight, source, recorder
         self.period_ns = period_ns
+        self.max_waypoints = max_steps + 1  # the start and max_steps moves
         self.on_period = on_period
-        self.end: str | None = None  # 'log_ended', 'input_lost', 'quick_stop'
+        self.end: str | None = None  # 'log_ended', 'input_lost', 'quick_stop', 'step_limit'
         self.periods = self.moves = self.refused = self.late = 0
         self.halted = self.pending = False
         self.error: Exception | None = None  # what ended the periods with end 'error'
@@ -254,6 +257,9 @@ class TeleopPeriods:
             self.end = "quick_stop"
             return
         if r.waypoint:
+            if c.waypoints >= self.max_waypoints:  # as serpentine-can teleop's --max-steps
+                self._close(c, now_ns, "step_limit")
+                return
             if self.halted:
                 c.resume_motion()
                 self.halted = False
@@ -281,12 +287,15 @@ class TeleopPeriods:
         self.end = why
 
 
+_DONE = ("log_ended", "input_lost", "step_limit")  # the session's own ends (a fault or a signal: None)
+
+
 @dataclass(frozen=True)
 class TeleopResult:
     """A session: the runner's result, how it ended and what the executor did.
 
-    run: the :class:`RunResult`; end: 'log_ended', 'input_lost', 'quick_stop' or None (a fault or
-    a stop signal ended it); why: the words of the end; flown: the :class:`serpentine.teleop.Replay`
+    run: the :class:`RunResult`; end: 'log_ended', 'input_lost', 'quick_stop', 'step_limit' or None
+    (a fault or a stop signal ended it); why: the words of the end; flown: the :class:`serpentine.teleop.Replay`
     of the periods flown (arrangements, targets, events, samples: ``--record``); periods, moves,
     refused, late: counts; top: the planner history entry the arm rests at (the history's top)."""
 
@@ -302,12 +311,12 @@ class TeleopResult:
 
     @property
     def completed(self) -> bool:
-        return self.run.completed and self.end in ("log_ended", "input_lost")
+        return self.run.completed and self.end in _DONE
 
     @property
     def exit_code(self) -> int:
         """serpentine-can teleop's: 0 done, 5 the input is gone, else the run's (fault, signal)."""
-        if self.run.completed and self.end in ("log_ended", "input_lost"):
+        if self.run.completed and self.end in _DONE:
             return EXIT_INPUT_LOST if self.end == "input_lost" else 0
         return self.run.exit_code if self.run.exit_code else 1
 
@@ -328,13 +337,17 @@ class TeleopRunner(PlanRunner):
     bring-up fails: online waypoints need it). ``rates``: :class:`serpentine.teleop.Rates`;
     ``config``: timing (default :func:`default_config`), made continuous and online here; ``tell``
     gets every operator event line (from the history's thread); ``on_period(result, arrangement,
-    command)`` is called after every period (from the loop: keep it short). Other keywords as
+    command)`` is called after every period (from the loop: keep it short); after ``max_steps``
+    moves the session ends as at the log's end (serpentine-can teleop's ``--max-steps``). Other keywords as
     :class:`PlanRunner` (``clock``, ``period``, ``history``, ``simulated``, ``handle_signals``,
     ``record_frames``, ``drives``, ``time_limit``)."""
 
     def __init__(
-        self, m, bus, source, *, rates=None, config=None, tell=None, on_period=None, max_steps=1 << 20, **kw
+        self, m, bus, source, *, rates=None, config=None, tell=None, on_period=None, max_steps=100_000, **kw
     ):
+        if isinstance(max_steps, bool) or not (isinstance(max_steps, int) and max_steps >= 1):
+            raise ValueError(f"max_steps: expected a whole number >= 1, got {max_steps!r}")
+        self.max_steps = max_steps
         self.rates = rates or _teleop.Rates()
         period_ms = self.rates.period_s * 1e3
         if not math.isclose(period_ms, round(period_ms)) or round(period_ms) < 1:
@@ -347,7 +360,7 @@ class TeleopRunner(PlanRunner):
             if not flown.samples:
                 raise InputError(f"{source}: the input log holds no sample: nothing to fly")
             self.source = LogInput(flown.samples, self.rates.period_s)
-            steps = max(flown.periods, 1)
+            steps = min(max(flown.periods, 1), max_steps)
         self.flight = _teleop._Flight(m, self.rates, None, steps)
         # The one-step plan of the start, as serpentine-can teleop writes it (its motion line plays no part).
         start = _plan.plan_motion(m, [self.flight.arrangements[0]], motion="stop_and_go")
@@ -421,14 +434,19 @@ class TeleopRunner(PlanRunner):
         recorder = TeleopRecorder(history, self.plan.node_ids, now, self.tell)
         recorder.set_waypoint(0, 0, self.flight.arrangements[0], self.flight.executor.targets)
         self.periods = TeleopPeriods(
-            self.flight, self.source, recorder, round(self.rates.period_s * 1e9), self.on_period
+            self.flight,
+            self.source,
+            recorder,
+            round(self.rates.period_s * 1e9),
+            self.on_period,
+            self.max_steps,
         )
         self._teleop_recorder = recorder
         return recorder
 
     def _log_end(self, history: History) -> None:
         p, c = self.periods, self.controller
-        if c.status == _co.ControllerStatus.completed and p.end in ("log_ended", "input_lost"):
+        if c.status == _co.ControllerStatus.completed and p.end in _DONE:
             lost = p.end == "input_lost"
             history.log_event("teleop_input_lost" if lost else "end", self._teleop_recorder.top, self._why())
         elif c.fault:
@@ -439,6 +457,8 @@ class TeleopRunner(PlanRunner):
         end = self.periods.end if self.periods else None
         if end == "input_lost":
             return self.source.why or "the input is gone"
+        if end == "step_limit":
+            return "the session's step limit (max_steps) was reached"
         if end == "log_ended":
             return "the input log ended"
         if end == "quick_stop":

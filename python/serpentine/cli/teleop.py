@@ -76,6 +76,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--aim-rate", type=positive_float, default=10.0, metavar="DEG_S", help="deg/s while aiming"
     )
     p.add_argument(
+        "--max-steps",
+        type=whole_number(1, 10_000_000),
+        default=100_000,
+        metavar="N",
+        help="the session's most moves (default 100000): the session ends there, as the log's end",
+    )
+    p.add_argument(
         "--cycle-us",
         type=whole_number(100, 100_000),
         default=1000,
@@ -177,6 +184,7 @@ def _cmd_teleop(args) -> int:
                 handle_signals=True,
                 tell=status.tell,
                 on_period=status.period if status.tty else None,
+                max_steps=args.max_steps,
             )
         except (InputError, ValueError) as exc:
             return fail(EXIT_INVALID_INPUT, str(exc))
