@@ -297,7 +297,8 @@ class TeleopResult:
     run: the :class:`RunResult`; end: 'log_ended', 'input_lost', 'quick_stop', 'step_limit' or None
     (a fault or a stop signal ended it); why: the words of the end; flown: the
     :class:`serpentine.teleop.Replay` of the periods flown (arrangements, targets, events, samples:
-    ``--record``); periods, moves, refused, late: counts; top: the planner history entry the arm rests at (the history's top)."""
+    ``--record``); periods, moves, refused, late: counts; top: the planner history entry the arm
+    rests at (the history's top)."""
 
     run: RunResult
     end: str | None
