@@ -17,6 +17,7 @@ import argparse
 import contextlib
 import os
 import sys
+import threading
 
 from .types import EXIT_BUS_UNAVAILABLE, EXIT_INVALID_INPUT, EXIT_USAGE
 
@@ -234,12 +235,14 @@ class _Status:
         self.limits = _joint_limits(m)
         self.refusal = ""
         self._drawn = False
+        self._lock = threading.Lock()  # tell() comes from the history's thread, period() from the loop
 
     def tell(self, line: str) -> None:
-        if self.tty and self._drawn:
-            self.stream.write("\r\033[K")
-            self.stream.flush()
-        print(line, flush=True)
+        with self._lock:
+            if self.tty and self._drawn:
+                self.stream.write("\r\033[K")
+                self.stream.flush()
+            print(line, flush=True)
 
     def period(self, result, arrangement, command) -> None:
         if result.event == "refused":
@@ -250,14 +253,16 @@ class _Status:
             f"feed {command.feed:+.2f}  "
             f"{_closest_limit(arrangement.angles, self.limits)}  {self.refusal[:60]}"
         )
-        self.stream.write(f"\r{line}\033[K")
-        self.stream.flush()
-        self._drawn = True
+        with self._lock:
+            self.stream.write(f"\r{line}\033[K")
+            self.stream.flush()
+            self._drawn = True
 
     def close(self) -> None:
-        if self.tty and self._drawn:
-            self.stream.write("\n")
-            self._drawn = False
+        with self._lock:
+            if self.tty and self._drawn:
+                self.stream.write("\n")
+                self._drawn = False
 
 
 def _joint_limits(m):
