@@ -246,32 +246,34 @@ void HistoryWriter::main() noexcept {
     while (sem_wait(&wake_) != 0 && errno == EINTR) {
     }
     const int step = submitted_.load(std::memory_order_acquire);
-    if (step > done && !failed()) {
-      const std::int64_t at_ns = submitted_ns_.load(std::memory_order_relaxed);
-      const double at_unix = submitted_unix_.load(std::memory_order_relaxed);
+    const std::int64_t at_ns = submitted_ns_.load(std::memory_order_relaxed);
+    const double at_unix = submitted_unix_.load(std::memory_order_relaxed);
+    // Every step from the last one written on, in order: a continuous stream does not wait for the
+    // rows, so steps that completed while the disk was busy come together (stamped when the newest
+    // was submitted); stop-and-go holds each step until its row is durable, one at a time.
+    for (int k = done + 1; k <= step && !failed(); ++k) {
+      const Action action =
+          k >= 0 && k < static_cast<int>(actions_.size()) ? actions_[static_cast<std::size_t>(k)] : Action{};
       bool ok = true;
-      const Action action = step >= 0 && step < static_cast<int>(actions_.size())
-                                ? actions_[static_cast<std::size_t>(step)]
-                                : Action{};
       if (action.insert_step >= 0)
         ok = history_.insert_step(plan_, action.insert_step, at_unix, (at_ns - t0_ns_) * 1e-9);
       if (ok && action.delete_step >= 0) ok = history_.delete_step(action.delete_step);
       if (!ok) {
         std::snprintf(error_, sizeof error_, "%s", history_.last_error());
         failed_.store(true, std::memory_order_release);
-        say("history: step %d could not be recorded: %s", action.insert_step >= 0 ? action.insert_step : step,
+        say("history: step %d could not be recorded: %s", action.insert_step >= 0 ? action.insert_step : k,
             error_);
-      } else {
-        done = step;
-        recorded_.store(step, std::memory_order_release);
-        if (action.insert_step >= 0)
-          say("step %d completed (recorded)", action.insert_step);
-        else if (action.delete_step >= 0)
-          say("retract: back at step %d (step %d deleted from the history)", action.at_step,
-              action.delete_step);
-        else
-          say("retract: at step %d", action.at_step);
+        break;
       }
+      done = k;
+      recorded_.store(k, std::memory_order_release);
+      if (action.insert_step >= 0)
+        say("step %d completed (recorded)", action.insert_step);
+      else if (action.delete_step >= 0)
+        say("retract: back at step %d (step %d deleted from the history)", action.at_step,
+            action.delete_step);
+      else
+        say("retract: at step %d", action.at_step);
     }
     if (quit_.load(std::memory_order_acquire) && submitted_.load(std::memory_order_acquire) <= done) break;
     if (quit_.load(std::memory_order_acquire) && failed()) break;

@@ -432,6 +432,29 @@ TEST(ExitCodes, OnePerFaultClass) {
   EXPECT_EQ(fault_exit_code(f, SIGHUP), 129);
 }
 
+TEST(HistoryWriter, StepsThatCompleteTogetherEachGetTheirRow) {
+  // A continuous stream does not wait for the rows: while the disk is busy several steps can
+  // complete, and the writer sees only the newest. Every one of them must still be written.
+  const Plan plan = make_plan(5);
+  std::string error;
+  std::unique_ptr<History> history = History::open(temp_path("together.sqlite"), error);
+  ASSERT_TRUE(history) << error;
+  ASSERT_TRUE(history->begin_run(plan, "p", "t", false, false, error));
+  std::vector<HistoryWriter::Action> actions;
+  for (int s = 0; s < plan.steps(); ++s) actions.push_back({s, -1, s});
+  HistoryWriter writer(*history, plan, actions, 0);
+  writer.start();
+  writer.submit(3, 3'000'000);  // steps 0..3 completed before the writer woke
+  writer.wait_for(3);
+  writer.submit(4, 4'000'000);
+  writer.finish();
+  EXPECT_FALSE(writer.failed());
+  EXPECT_EQ(writer.recorded(), 4);
+  std::vector<int> steps;
+  ASSERT_TRUE(history->steps(steps, error)) << error;
+  EXPECT_EQ(steps, (std::vector<int>{0, 1, 2, 3, 4}));
+}
+
 TEST(Loop, ADryRunCompletesLogsCandumpAndAllocatesNothing) {
   const Plan plan = make_plan(5);
   const std::string log_path = temp_path("dry.log"), history_path = temp_path("dry.sqlite");
