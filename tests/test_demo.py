@@ -166,14 +166,14 @@ def test_can_executors_move_the_drives_to_the_plan(tmp_path, executor):
     p = plan.read_plan(result.files["plan"])
     # the drives pass through the plan's targets, in order, before each step is reported done: at
     # rest (stop and go), or all at once on the way (continuous: the TPDO1 positions, linear between
-    # two, within a few counts of every target at one instant). A step is reported once the row
-    # before it is durable, so on a machine whose disk is busy the report lags the pass: look from
-    # just before the previous report on
+    # two, within a few counts of every target at one instant). In real time the report and the
+    # TPDO1 stamps are taken apart (a busy disk delays the one, the drives lag their set-points by
+    # up to a SYNC): look from just before the previous report to just after this one
     assert p.motion == "continuous"
     if executor == "python":
         assert "continuous (CSP)" in ex.label
     for s in range(1, p.steps):
-        window = np.linspace(max(ex.step_end[s - 1] - 0.1, 0.0), ex.step_end[s], 2001)
+        window = np.linspace(max(ex.step_end[s - 1] - 0.1, 0.0), ex.step_end[s] + 0.1, 2001)
         miss = np.abs(ex.positions_at(window) - p.target[s]).max(axis=1)
         assert miss.min() <= 10, (s, miss.min())
     assert "NOT CAN" not in (tmp_path / "summary.md").read_text()
